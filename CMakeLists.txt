@@ -1,0 +1,69 @@
+cmake_minimum_required(VERSION 3.21)
+project(smcmpc VERSION 0.1.0 DESCRIPTION "Integrated SMC-MPC path tracking for quadcopters"
+        LANGUAGES CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# --- The header-only library: Eigen and nothing else on its interface. ------------------------
+if(NOT TARGET Eigen3::Eigen)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+endif()
+
+add_library(smcmpc INTERFACE)
+add_library(smcmpc::smcmpc ALIAS smcmpc)
+target_include_directories(smcmpc INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                                            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(smcmpc INTERFACE cxx_std_17)
+target_link_libraries(smcmpc INTERFACE Eigen3::Eigen)
+
+# --- Options: a parent project using add_subdirectory gets the library and nothing else. -----
+option(SMCMPC_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
+option(SMCMPC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
+option(SMCMPC_BUILD_SIM "Build the CVODE harness (src/) and the example binaries" ${PROJECT_IS_TOP_LEVEL})
+option(SMCMPC_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
+option(SMCMPC_WERROR "Treat warnings as errors on smcmpc's own targets" OFF)
+option(SMCMPC_SANITIZE "Build tests and tools with AddressSanitizer + UBSan" OFF)
+set(SMCMPC_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder holding mpc_qp_2k.bin (tests and benchmarks read it)")
+
+# Warnings and sanitizers for our own compiled targets (never on the INTERFACE target).
+function(smcmpc_internal_target tgt)
+  target_compile_options(${tgt} PRIVATE -Wall -Wextra -Wpedantic)
+  if(SMCMPC_WERROR)
+    target_compile_options(${tgt} PRIVATE -Werror)
+  endif()
+  if(SMCMPC_SANITIZE)
+    target_compile_options(${tgt} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                          -fno-sanitize-recover=undefined)
+    target_link_options(${tgt} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+if(SMCMPC_BUILD_SIM)
+  add_subdirectory(src)
+  add_subdirectory(examples)
+endif()
+
+if(SMCMPC_BUILD_TESTS OR SMCMPC_BUILD_BENCHMARKS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# --- Install and export: find_package(smcmpc 0.1) gives the same smcmpc::smcmpc. --------------
+if(SMCMPC_INSTALL)
+  set(SMCMPC_CMAKE_DIR "${CMAKE_INSTALL_DATADIR}/cmake/smcmpc")
+  install(TARGETS smcmpc EXPORT smcmpcTargets)
+  install(DIRECTORY include/smcmpc DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
+  install(EXPORT smcmpcTargets NAMESPACE smcmpc:: DESTINATION "${SMCMPC_CMAKE_DIR}")
+  file(CONFIGURE OUTPUT "${PROJECT_BINARY_DIR}/smcmpcConfig.cmake" CONTENT [[
+include(CMakeFindDependencyMacro)
+find_dependency(Eigen3 3.3 NO_MODULE)
+include("${CMAKE_CURRENT_LIST_DIR}/smcmpcTargets.cmake")
+]] @ONLY)
+  write_basic_package_version_file("${PROJECT_BINARY_DIR}/smcmpcConfigVersion.cmake"
+                                   COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+  install(FILES "${PROJECT_BINARY_DIR}/smcmpcConfig.cmake"
+                "${PROJECT_BINARY_DIR}/smcmpcConfigVersion.cmake"
+          DESTINATION "${SMCMPC_CMAKE_DIR}")
+endif()

@@ -1,0 +1,113 @@
+/// @file
+/// Rotor allocation: the map M of Eq. (17) from squared rotor speeds to [tau, F_z], its inverse
+/// (Eq. (36)) and the saturation of Eq. (37) with ERRATA E8.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+
+#include "smcmpc/params.hpp"
+#include "smcmpc/status.hpp"
+#include "smcmpc/types.hpp"
+
+namespace smcmpc {
+
+/// What the mixer did with one wrench command.
+template <typename Scalar>
+struct MixerOutput {
+  Vec4<Scalar> omega_rad_s = Vec4<Scalar>::Zero();  ///< clipped rotor speeds w_1..w_4 [rad/s]
+  Vec4<Scalar> omega_sq_cmd =
+      Vec4<Scalar>::Zero();  ///< w_hat of Eq. (36) before clipping [rad^2/s^2]
+  /// [tau_phi, tau_theta, tau_psi] [N m] and F_z [N] actually produced by the clipped speeds.
+  Vec4<Scalar> wrench_achieved = Vec4<Scalar>::Zero();
+  std::uint8_t saturated_low = 0;   ///< bit i set: rotor i+1 was clipped at 0 (w_hat <= 0)
+  std::uint8_t saturated_high = 0;  ///< bit i set: rotor i+1 was clipped at w_max
+  /// True when any rotor was clipped.
+  bool any_saturated() const { return (saturated_low | saturated_high) != 0; }
+};
+
+/// Eq. (17) and its inverse. Rotor numbering and signs follow Eqs. (13)-(16).
+template <typename Scalar>
+class Mixer {
+ public:
+  /// Validates `quad` (throws ConfigError naming the bad field). Precomputes M and M^-1.
+  explicit Mixer(const QuadParams<Scalar>& quad) : quad_(quad) {
+    throw_if_invalid(quad.check());
+    const Scalar lb = quad.l_m * quad.b_Ns2, d = quad.d_f_Nms2, b = quad.b_Ns2;
+    // clang-format off
+    M_ <<  Scalar(0), Scalar(0),  -lb,        lb,       // Eq. (13)
+           -lb,       lb,         Scalar(0),  Scalar(0),  // Eq. (14)
+           d,         d,          -d,         -d,       // Eq. (15)
+           b,         b,          b,          b;        // Eq. (16)
+    // Eq. (36): the closed-form inverse of M.
+    const Scalar a = Scalar(1) / (Scalar(2) * lb), c = Scalar(1) / (Scalar(4) * d),
+                 f = Scalar(1) / (Scalar(4) * b);
+    M_inv_ << Scalar(0), -a,        c,  f,
+              Scalar(0),  a,        c,  f,
+              -a,         Scalar(0), -c, f,
+               a,         Scalar(0), -c, f;
+    // clang-format on
+    omega_sq_max_ = quad.omega_sq_max();
+  }
+
+  const Mat4<Scalar>& M() const noexcept { return M_; }          ///< Eq. (17)
+  const Mat4<Scalar>& M_inv() const noexcept { return M_inv_; }  ///< Eq. (36)
+  const QuadParams<Scalar>& params() const noexcept { return quad_; }
+  /// Upper clip w_max^2 = m g / (2 b) [rad^2/s^2], ERRATA E8.
+  Scalar omega_sq_max() const noexcept { return omega_sq_max_; }
+
+  /// Eq. (17): [tau_phi, tau_theta, tau_psi, F_z] from rotor speeds [rad/s].
+  Vec4<Scalar> wrench(const Vec4<Scalar>& omega_rad_s) const noexcept {
+    return M_ * omega_rad_s.cwiseProduct(omega_rad_s);
+  }
+
+  /// Eq. (10): the gyroscopic rotor speed sum Omega = w4 + w3 - w2 - w1 [rad/s].
+  static Scalar gyro_omega(const Vec4<Scalar>& omega_rad_s) noexcept {
+    return omega_rad_s(3) + omega_rad_s(2) - omega_rad_s(1) - omega_rad_s(0);
+  }
+
+  /// Eqs. (36)-(37) with ERRATA E8: squared speeds from the wrench, clipped to
+  /// [0, m g / (2 b)] before the square root. Never writes a NaN: a non-finite wrench gives
+  /// all rotors at 0 and Status::kNonFiniteInput.
+  Status mix(const Vec4<Scalar>& wrench_cmd, MixerOutput<Scalar>& out) const noexcept {
+    using std::sqrt;
+    Status status = Status::kOk;
+    out.saturated_low = 0;
+    out.saturated_high = 0;
+    if (!all_finite(wrench_cmd)) {
+      out.omega_sq_cmd.setZero();
+      out.omega_rad_s.setZero();
+      out.saturated_low = 0x0F;
+      out.wrench_achieved.setZero();
+      return Status::kNonFiniteInput;
+    }
+    out.omega_sq_cmd.noalias() = M_inv_ * wrench_cmd;  // Eq. (36)
+    for (int i = 0; i < 4; ++i) {
+      Scalar w2 = out.omega_sq_cmd(i);
+      if (!is_finite(w2)) {  // overflow of a huge but finite command
+        status = Status::kNonFiniteInput;
+        w2 = Scalar(0);
+      }
+      // Eq. (37): clip the squared speed, then take the root.
+      if (!(value_of(w2) > 0.0)) {
+        w2 = Scalar(0);
+        out.saturated_low |= std::uint8_t(1u << i);
+      } else if (value_of(w2) >= value_of(omega_sq_max_)) {
+        w2 = omega_sq_max_;
+        out.saturated_high |= std::uint8_t(1u << i);
+      }
+      out.omega_rad_s(i) = value_of(w2) > 0.0 ? sqrt(w2) : Scalar(0);
+    }
+    out.wrench_achieved = wrench(out.omega_rad_s);
+    return status;
+  }
+
+ private:
+  QuadParams<Scalar> quad_;
+  Mat4<Scalar> M_;
+  Mat4<Scalar> M_inv_;
+  Scalar omega_sq_max_;
+};
+
+}  // namespace smcmpc

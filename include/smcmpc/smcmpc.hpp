@@ -1,0 +1,9 @@
+/// @file
+/// Umbrella header: the whole smcmpc library (no SUNDIALS, no I/O).
+#pragma once
+
+#include "smcmpc/dynamics.hpp"
+#include "smcmpc/mixer.hpp"
+#include "smcmpc/params.hpp"
+#include "smcmpc/status.hpp"
+#include "smcmpc/types.hpp"

@@ -1,0 +1,114 @@
+/// @file
+/// The status code shared by every step function, and the construction-time ConfigError.
+#pragma once
+
+#include <cstdint>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace smcmpc {
+
+/// Result of a real-time call. Step functions are noexcept and always write a safe, finite output;
+/// the status says what went wrong, if anything. kOk is zero so `if (status != Status::kOk)` and
+/// `ok(status)` both read naturally.
+enum class [[nodiscard]] Status : std::uint8_t{
+    kOk = 0,
+    kNonFiniteInput,            ///< NaN/Inf in the state, reference or data; outputs held or zeroed
+    kTiltLimit,                 ///< |cos(phi) cos(theta)| too small for Eq. (29); thrust bounded
+    kVirtualControlInfeasible,  ///< u_x^2 + u_y^2 >= 1 violates Eq. (40); angles clamped
+    kQpMaxIterations,  ///< box QP stopped at its iteration cap; best feasible iterate returned
+    kQpNotPositiveDefinite,  ///< the QP Hessian is not symmetric positive definite
+    kQpInfeasibleBounds,     ///< a lower bound exceeds its upper bound (l > u)
+    kDareNotConverged,       ///< the Riccati iteration hit its cap without meeting the tolerance
+    kNotStabilizable,        ///< (A, B) has an unstable mode that B cannot reach (e.g. B = 0)
+    kNotDetectable,          ///< (A, Q^1/2) has an unstable mode that Q does not see
+    kInvalidArgument,        ///< a matrix argument violates a precondition (R not PD, Q not PSD)
+    kTrajectoryNonFinite,    ///< the trajectory returned NaN/Inf; the last good reference is held
+};
+
+/// True for Status::kOk.
+constexpr bool ok(Status s) noexcept { return s == Status::kOk; }
+
+/// Short stable name, for logs and messages.
+constexpr const char* to_string(Status s) noexcept {
+  switch (s) {
+    case Status::kOk:
+      return "ok";
+    case Status::kNonFiniteInput:
+      return "non_finite_input";
+    case Status::kTiltLimit:
+      return "tilt_limit";
+    case Status::kVirtualControlInfeasible:
+      return "virtual_control_infeasible";
+    case Status::kQpMaxIterations:
+      return "qp_max_iterations";
+    case Status::kQpNotPositiveDefinite:
+      return "qp_not_positive_definite";
+    case Status::kQpInfeasibleBounds:
+      return "qp_infeasible_bounds";
+    case Status::kDareNotConverged:
+      return "dare_not_converged";
+    case Status::kNotStabilizable:
+      return "not_stabilizable";
+    case Status::kNotDetectable:
+      return "not_detectable";
+    case Status::kInvalidArgument:
+      return "invalid_argument";
+    case Status::kTrajectoryNonFinite:
+      return "trajectory_non_finite";
+  }
+  return "unknown";
+}
+
+/// One invalid configuration value: which field, what it was, and why it is rejected.
+struct ConfigIssue {
+  std::string field;   ///< e.g. "quad.mass_kg" or "mpc.R(1,1)"
+  double value = 0.0;  ///< the offending value (plain double, also for AutoDiff scalars)
+  std::string reason;  ///< e.g. "must be > 0"
+
+  /// "quad.mass_kg = -1: must be > 0"
+  std::string message() const {
+    std::ostringstream os;
+    os << field << " = " << value << ": " << reason;
+    return os.str();
+  }
+};
+
+/// Every problem found by a check(); empty means valid. Built at construction time only.
+using ConfigIssues = std::vector<ConfigIssue>;
+
+/// Thrown by constructors (never by step functions) when check() found problems. what() lists
+/// every issue, one per line. Code built with -fno-exceptions calls check() itself instead.
+class ConfigError : public std::invalid_argument {
+ public:
+  explicit ConfigError(ConfigIssues issues)
+      : std::invalid_argument(format(issues)), issues_(std::move(issues)) {}
+  const ConfigIssues& issues() const noexcept { return issues_; }
+
+ private:
+  static std::string format(const ConfigIssues& issues) {
+    std::string s = "invalid smcmpc configuration:";
+    for (const auto& i : issues) s += "\n  " + i.message();
+    return s;
+  }
+  ConfigIssues issues_;
+};
+
+/// Throws ConfigError if `issues` is not empty. For constructors.
+inline void throw_if_invalid(ConfigIssues issues) {
+  if (!issues.empty()) throw ConfigError(std::move(issues));
+}
+
+}  // namespace smcmpc
+
+/// Debug-only check of programmer errors (never of data).
+#ifndef SMCMPC_ASSERT
+#ifdef NDEBUG
+#define SMCMPC_ASSERT(cond) ((void)0)
+#else
+#include <cassert>
+#define SMCMPC_ASSERT(cond) assert(cond)
+#endif
+#endif

@@ -1,0 +1,1 @@
+# The compiled simulation harness, smcmpc::sim (SUNDIALS CVODE), arrives with the simulator.

@@ -1,0 +1,33 @@
+# One GoogleTest file per header: every tests/test_*.cpp becomes its own executable, and each
+# test case is registered with ctest. Add a file, re-run cmake: nothing to edit here.
+if(SMCMPC_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+
+  set(SMCMPC_QP_DATA_FILE "${SMCMPC_DATA_DIR}/mpc_qp_2k.bin")
+
+  # Shared test helpers (EXPECT_MATRIX_NEAR, the allocation counter).
+  add_library(smcmpc_test_support INTERFACE)
+  target_include_directories(smcmpc_test_support INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(smcmpc_test_support INTERFACE smcmpc::smcmpc GTest::gtest GTest::gtest_main)
+  # Every test binary checks Eigen allocations (set_is_malloc_allowed) and gets the data path.
+  target_compile_definitions(smcmpc_test_support INTERFACE EIGEN_RUNTIME_NO_MALLOC
+      SMCMPC_QP_DATA_FILE="${SMCMPC_QP_DATA_FILE}")
+
+  file(GLOB SMCMPC_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
+  foreach(src IN LISTS SMCMPC_TEST_SOURCES)
+    get_filename_component(name "${src}" NAME_WE)
+    add_executable(${name} "${src}")
+    target_link_libraries(${name} PRIVATE smcmpc_test_support)
+    if(TARGET smcmpc::sim)
+      target_link_libraries(${name} PRIVATE smcmpc::sim)
+    endif()
+    smcmpc_internal_target(${name})
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS "unit")
+  endforeach()
+endif()
+
+if(SMCMPC_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,57 @@
+// Shared GoogleTest helpers: matrix comparison, the typed-test scalar list, and a no-allocation
+// guard that combines Eigen's EIGEN_RUNTIME_NO_MALLOC switch with a count of global operator new
+// calls (see alloc_counter.hpp, which a test file includes once to install the counter).
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <atomic>
+#include <cstddef>
+#include <sstream>
+#include <unsupported/Eigen/AutoDiff>
+
+namespace smcmpc::test {
+
+using AD = Eigen::AutoDiffScalar<Eigen::Vector2d>;
+/// The three scalars every template is instantiated with.
+using Scalars = ::testing::Types<float, double, AD>;
+
+/// Global count of operator new calls; only counts when alloc_counter.hpp is linked in.
+inline std::atomic<std::size_t>& new_calls() {
+  static std::atomic<std::size_t> n{0};
+  return n;
+}
+
+template <typename A, typename B>
+::testing::AssertionResult matrix_near(const char* ea, const char* eb, const char*,
+                                       const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
+                                       double tol) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) {
+    return ::testing::AssertionFailure() << ea << " and " << eb << " differ in size";
+  }
+  const double err = (a.template cast<double>() - b.template cast<double>()).cwiseAbs().maxCoeff();
+  if (err <= tol) return ::testing::AssertionSuccess();
+  std::ostringstream os;
+  os << "max |" << ea << " - " << eb << "| = " << err << " > " << tol << "\n"
+     << ea << " =\n"
+     << a << "\n"
+     << eb << " =\n"
+     << b;
+  return ::testing::AssertionFailure() << os.str();
+}
+
+}  // namespace smcmpc::test
+
+#define EXPECT_MATRIX_NEAR(a, b, tol) EXPECT_PRED_FORMAT3(::smcmpc::test::matrix_near, a, b, tol)
+
+/// Runs `stmt` with Eigen allocation forbidden and checks that no operator new was called.
+#define EXPECT_NO_ALLOCATION(stmt)                                         \
+  do {                                                                     \
+    const std::size_t smcmpc_before_ = ::smcmpc::test::new_calls().load(); \
+    Eigen::internal::set_is_malloc_allowed(false);                         \
+    stmt;                                                                  \
+    Eigen::internal::set_is_malloc_allowed(true);                          \
+    EXPECT_EQ(::smcmpc::test::new_calls().load(), smcmpc_before_)          \
+        << "operator new was called inside: " #stmt;                       \
+  } while (0)
