@@ -24,6 +24,7 @@ option(SMCMPC_BUILD_SIM "Build the CVODE harness (src/) and the example binaries
 option(SMCMPC_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
 option(SMCMPC_WERROR "Treat warnings as errors on smcmpc's own targets" OFF)
 option(SMCMPC_SANITIZE "Build tests and tools with AddressSanitizer + UBSan" OFF)
+option(SMCMPC_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs Clang)" OFF)
 set(SMCMPC_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder holding mpc_qp_2k.bin (tests and benchmarks read it)")
 
@@ -45,7 +46,7 @@ if(SMCMPC_BUILD_SIM)
   add_subdirectory(examples)
 endif()
 
-if(SMCMPC_BUILD_TESTS OR SMCMPC_BUILD_BENCHMARKS)
+if(SMCMPC_BUILD_TESTS OR SMCMPC_BUILD_BENCHMARKS OR SMCMPC_BUILD_FUZZERS)
   enable_testing()
   add_subdirectory(tests)
 endif()

@@ -31,3 +31,7 @@ endif()
 if(SMCMPC_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+if(SMCMPC_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
