@@ -1,0 +1,501 @@
+/// @file
+/// Sliding-mode attitude and altitude controller: the inner loop of Fig. 2 (paper Sec. III-A,
+/// Eqs. (18)-(35)), with a sampled-data stability check and a setting that is stable when the law
+/// is evaluated at a fixed rate with zero-order hold (ERRATA E9, derivation in docs/smc.md).
+///
+/// The four laws, with e = x - x_r and s = e_dot + lambda e (Eqs. (20), (30)-(32)):
+///   tau_phi   = I_xx (-theta_dot psi_dot I_1 + phi_r_ddot   - lambda e_phi_dot   - k sgn(s))  (22)
+///   tau_theta = I_yy (-phi_dot   psi_dot I_2 + theta_r_ddot - lambda e_theta_dot - k sgn(s))  (27)
+///   tau_psi   = I_zz (-phi_dot theta_dot I_3 + psi_r_ddot   - lambda e_psi_dot   - k sgn(s))  (28)
+///   F_z = m / (cos phi cos theta) (g + z_r_ddot - lambda e_z_dot - k sgn(s_z))               (29)
+/// with k = f + eta from SmcGains (Eqs. (25), (33), ERRATA E5) and sgn one of SignMode.
+///
+/// Sampled-data stability (ERRATA E9). Inside the smoothing band the switching term is linear,
+/// k sgn(s) ~ sigma s with the band slope sigma = 2 k mu / pi [1/s]. After the law cancels the
+/// known dynamics, each axis is a double integrator of the error driven by a held acceleration,
+/// and its zero-order-hold closed loop has the characteristic polynomial
+///   z^2 - (2 - T (lambda + sigma) - T^2 lambda sigma / 2) z + 1 - T (lambda + sigma)
+///       + T^2 lambda sigma / 2,
+/// which is Schur stable exactly when T (lambda + sigma) < 2 (Jury; the other two conditions
+/// hold for all T, lambda, sigma > 0). The "one-step factor" 1 - T (lambda + sigma) is the
+/// reaching mode's multiplier; it must stay above -1. With the paper's k = 410.01, mu = 10 and
+/// T = 1 ms it is -1.62: a period-2 limit cycle. SmcOptions::sampled(T) keeps k (the behaviour
+/// outside the band, where the robustness argument of Eq. (25) lives) and caps each axis' band
+/// slope at sigma <= rho / T - lambda with rho = band_product = 1 (a dead-beat reaching mode).
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "smcmpc/dynamics.hpp"
+#include "smcmpc/params.hpp"
+#include "smcmpc/status.hpp"
+#include "smcmpc/types.hpp"
+
+namespace smcmpc {
+
+/// Which function replaces sgn(s) in Eqs. (22), (27)-(29).
+enum class SignMode : std::uint8_t {
+  kArctan = 0,      ///< Eq. (35): (2/pi) atan(mu s); slope 2 mu / pi at 0 (the paper's choice)
+  kSign = 1,        ///< the plain sign of Eq. (22): chatters at any sample rate
+  kSaturation = 2,  ///< boundary layer clamp(2 mu s / pi, -1, 1): same slope at 0 as kArctan,
+                    ///< half-width pi / (2 mu)
+};
+
+/// Short stable name, for logs and messages.
+constexpr const char* to_string(SignMode m) noexcept {
+  switch (m) {
+    case SignMode::kArctan:
+      return "arctan";
+    case SignMode::kSign:
+      return "sign";
+    case SignMode::kSaturation:
+      return "saturation";
+  }
+  return "unknown";
+}
+
+/// The inner loop's references: phi_r, theta_r from the MPC, psi_r and z_r from the path.
+template <typename Scalar>
+struct SmcReference {
+  Scalar phi = Scalar(0), phi_dot = Scalar(0), phi_ddot = Scalar(0);        ///< [rad, /s, /s^2]
+  Scalar theta = Scalar(0), theta_dot = Scalar(0), theta_ddot = Scalar(0);  ///< [rad, /s, /s^2]
+  Scalar psi = Scalar(0), psi_dot = Scalar(0), psi_ddot = Scalar(0);        ///< [rad, /s, /s^2]
+  Scalar z = Scalar(0), z_dot = Scalar(0), z_ddot = Scalar(0);              ///< [m, m/s, m/s^2]
+};
+
+/// What one step computed.
+template <typename Scalar>
+struct SmcOutput {
+  /// [tau_phi, tau_theta, tau_psi] [N m], F_z [N]: Eqs. (22), (27), (28), (29).
+  Vec4<Scalar> wrench = Vec4<Scalar>::Zero();
+  /// s_phi, s_theta, s_psi [rad/s], s_z [m/s]: Eqs. (20), (30)-(32).
+  Vec4<Scalar> surface = Vec4<Scalar>::Zero();
+  /// e_phi, e_theta, e_psi [rad], e_z [m] (x - x_r).
+  Vec4<Scalar> error = Vec4<Scalar>::Zero();
+};
+
+/// How the law is evaluated: the sign function, the sample period and the guards.
+template <typename Scalar>
+struct SmcOptions {
+  SignMode sign_mode = SignMode::kArctan;
+  /// 0: the law is evaluated continuously (inside the integrator's right-hand side), as the paper
+  /// does. > 0: the sample period T [s] of a zero-order-hold loop; the constructor then checks the
+  /// sampled-data stability of every axis (ERRATA E9).
+  Scalar period_s = Scalar(0);
+  /// When true (and period_s > 0), each axis' band slope 2 k mu / pi is capped at
+  /// band_product / T - lambda, i.e. mu_axis = min(gains.mu, pi (band_product / T - lambda) /
+  /// (2 k)). k is unchanged. Needs kArctan or kSaturation.
+  bool size_band_from_period = false;
+  /// rho in (0, 2): the target T (lambda + sigma) of a capped axis. 1 puts the reaching mode's
+  /// one-step factor at 0 (dead-beat) and leaves a gain margin of 2 either way.
+  Scalar band_product = Scalar(1);
+  /// A sampled configuration the check finds unstable (it would chatter) makes the constructor
+  /// throw ConfigError with the numbers, unless this is true (for studies that want the chatter).
+  bool allow_unstable_sampling = false;
+  /// Eq. (29) guard: cos(phi) cos(theta) is floored at this value; below it step() returns
+  /// Status::kTiltLimit and clamps F_z to [0, max_thrust_N]. cos(84.3 deg) = 0.1.
+  Scalar min_tilt_cos = Scalar(0.1);
+  /// Thrust bound [N] applied under the tilt guard; 0 selects 4 b w_max^2 = 2 m g (ERRATA E8).
+  Scalar max_thrust_N = Scalar(0);
+
+  /// The paper: Eq. (35) with gains.mu, evaluated in continuous time.
+  static SmcOptions paper() { return SmcOptions{}; }
+
+  /// The library's stable sampled-data setting at period T [s] (ERRATA E9): arctan, band slope
+  /// sized from T (band_product = 1), k unchanged.
+  static SmcOptions sampled(const Scalar& period_s) {
+    SmcOptions o;
+    o.period_s = period_s;
+    o.size_band_from_period = true;
+    return o;
+  }
+
+  /// Every invalid field, named `<prefix>.<field>`. Empty when valid.
+  ConfigIssues check(const std::string& prefix = "smc_options") const {
+    ConfigIssues out;
+    detail::check_nonnegative(out, prefix + ".period_s", period_s);
+    if (sign_mode != SignMode::kArctan && sign_mode != SignMode::kSign &&
+        sign_mode != SignMode::kSaturation) {
+      out.push_back({prefix + ".sign_mode", double(sign_mode), "unknown SignMode"});
+    }
+    if (size_band_from_period) {
+      if (sign_mode == SignMode::kSign) {
+        out.push_back({prefix + ".size_band_from_period", 1.0,
+                       "needs sign_mode arctan or saturation (the plain sign has no band)"});
+      }
+      if (is_finite(period_s) && !(value_of(period_s) > 0.0)) {
+        out.push_back({prefix + ".period_s", value_of(period_s),
+                       "must be > 0 when size_band_from_period is set"});
+      }
+      if (detail::check_finite(out, prefix + ".band_product", band_product) &&
+          !(value_of(band_product) > 0.0 && value_of(band_product) < 2.0)) {
+        out.push_back({prefix + ".band_product", value_of(band_product),
+                       "must lie in (0, 2): the sampled loop is stable for T (lambda + "
+                       "2 k mu / pi) < 2"});
+      }
+    }
+    if (detail::check_finite(out, prefix + ".min_tilt_cos", min_tilt_cos) &&
+        !(value_of(min_tilt_cos) > 0.0 && value_of(min_tilt_cos) <= 1.0)) {
+      out.push_back({prefix + ".min_tilt_cos", value_of(min_tilt_cos), "must lie in (0, 1]"});
+    }
+    detail::check_nonnegative(out, prefix + ".max_thrust_N", max_thrust_N);
+    return out;
+  }
+};
+
+/// Sampled-data stability of one axis inside the smoothing band (plain doubles, also for
+/// AutoDiff). See the file comment and docs/smc.md.
+struct SmcAxisStability {
+  const char* axis = "";       ///< "roll", "pitch", "yaw", "altitude"
+  double lambda_1_s = 0;       ///< lambda [1/s]
+  double k = 0;                ///< switching gain k = f + eta [1/s^2 units of the axis]
+  double mu_requested = 0;     ///< gains.mu
+  double mu_used = 0;          ///< mu after the sampled-data cap (= mu_requested if not capped)
+  double band_slope_1_s = 0;   ///< sigma = 2 k mu_used / pi [1/s]; +inf for SignMode::kSign
+  double factor = 1;           ///< one-step factor 1 - T (lambda + sigma) (ERRATA E9); 1 if T = 0
+  double spectral_radius = 1;  ///< largest |z| of the exact ZOH linearisation; 1 if T = 0
+  double mu_max_stable = 0;    ///< largest mu with T (lambda + 2 k mu / pi) < 2 at this T
+  double rate_min_stable_hz = 0;  ///< lowest rate 1/T with T (lambda + sigma) < 2 at mu_used
+  bool capped = false;            ///< mu_used < mu_requested
+  bool stable = true;             ///< T (lambda + sigma) < 2 (always true in continuous time)
+};
+
+/// Sampled-data stability of the whole inner loop.
+struct SmcStability {
+  bool sampled = false;  ///< options.period_s > 0
+  double period_s = 0;   ///< T [s]
+  SignMode sign_mode = SignMode::kArctan;
+  std::array<SmcAxisStability, 4> axes{};  ///< roll, pitch, yaw, altitude
+  bool stable = true;                      ///< every axis stable
+  int worst_axis = 0;                      ///< axis with the smallest (most negative) factor
+};
+
+namespace detail {
+
+/// atan for every supported scalar (Eigen's AutoDiffScalar has no atan of its own).
+template <typename Scalar>
+Scalar atan_of(const Scalar& x) noexcept {
+  using std::atan;
+  return atan(x);
+}
+template <typename Der>
+Eigen::AutoDiffScalar<Der> atan_of(const Eigen::AutoDiffScalar<Der>& x) noexcept {
+  using std::atan;
+  using Real = typename Eigen::AutoDiffScalar<Der>::Real;
+  const Real v = x.value();
+  return Eigen::AutoDiffScalar<Der>(atan(v), x.derivatives() / (Real(1) + v * v));
+}
+
+/// Eq. (35) and its alternatives: the function that replaces sgn(s). `mu` [1/unit of s] sets
+/// the slope 2 mu / pi at 0 for kArctan and kSaturation.
+template <typename Scalar>
+Scalar smooth_sign(SignMode mode, const Scalar& s, const Scalar& mu) noexcept {
+  switch (mode) {
+    case SignMode::kSign:
+      return value_of(s) > 0.0 ? Scalar(1) : (value_of(s) < 0.0 ? Scalar(-1) : Scalar(0));
+    case SignMode::kSaturation: {
+      const Scalar v = Scalar(2) / Scalar(EIGEN_PI) * mu * s;  // boundary layer pi / (2 mu)
+      if (value_of(v) > 1.0) return Scalar(1);
+      if (value_of(v) < -1.0) return Scalar(-1);
+      return v;
+    }
+    case SignMode::kArctan:
+    default: {
+      const Scalar ms = mu * s;
+      return Scalar(2) / Scalar(EIGEN_PI) * atan_of(ms);  // Eq. (35)
+    }
+  }
+}
+
+/// Spectral radius of the ZOH closed loop of one axis: x = [e, e_dot], e_ddot = u held over T,
+/// u = -lambda sigma e - (lambda + sigma) e_dot (the law inside the band after cancellation).
+inline double zoh_spectral_radius(double T, double lambda, double sigma) {
+  const double a = T * (lambda + sigma), b = T * T * lambda * sigma / 2.0;
+  const double tr = 2.0 - a - b, det = 1.0 - a + b;
+  const double disc = tr * tr - 4.0 * det;
+  if (disc >= 0.0) {
+    const double r = std::sqrt(disc);
+    return std::max(std::abs((tr + r) / 2.0), std::abs((tr - r) / 2.0));
+  }
+  return std::sqrt(std::max(det, 0.0));
+}
+
+/// Formats a double compactly for diagnostic messages.
+inline std::string fmt(double v, int precision = 4) {
+  std::ostringstream os;
+  os.precision(precision);
+  os << v;
+  return os.str();
+}
+
+}  // namespace detail
+
+/// Sampled-data stability of `gains` under `options` (no construction needed). Computed in
+/// double. With period_s = 0 the axes still report mu_max_stable = 0 and rate_min_stable_hz, the
+/// rate the continuous law would need if it were sampled.
+template <typename Scalar>
+SmcStability analyze_sampled_stability(const SmcGains<Scalar>& gains,
+                                       const SmcOptions<Scalar>& options) {
+  SmcStability r;
+  const double T = value_of(options.period_s);
+  r.sampled = T > 0.0;
+  r.period_s = T;
+  r.sign_mode = options.sign_mode;
+  const double pi = EIGEN_PI;
+  const double lam[4] = {value_of(gains.lambda_phi), value_of(gains.lambda_theta),
+                         value_of(gains.lambda_psi), value_of(gains.lambda_z)};
+  const double k[4] = {value_of(gains.k_phi()), value_of(gains.k_theta()), value_of(gains.k_psi()),
+                       value_of(gains.k_z())};
+  static const char* const names[4] = {"roll", "pitch", "yaw", "altitude"};
+  const double mu = value_of(gains.mu);
+  const double rho = value_of(options.band_product);
+  const double inf = std::numeric_limits<double>::infinity();
+  double worst = inf;
+  for (int i = 0; i < 4; ++i) {
+    SmcAxisStability& a = r.axes[i];
+    a.axis = names[i];
+    a.lambda_1_s = lam[i];
+    a.k = k[i];
+    a.mu_requested = mu;
+    a.mu_used = mu;
+    if (r.sampled && options.size_band_from_period && options.sign_mode != SignMode::kSign) {
+      // ERRATA E9: sigma <= rho / T - lambda, i.e. T (lambda + sigma) <= rho.
+      const double mu_cap = pi * (rho / T - lam[i]) / (2.0 * k[i]);
+      if (mu_cap < mu) {
+        a.mu_used = mu_cap;
+        a.capped = true;
+      }
+    }
+    a.band_slope_1_s = options.sign_mode == SignMode::kSign ? inf : 2.0 * k[i] * a.mu_used / pi;
+    a.rate_min_stable_hz = (lam[i] + a.band_slope_1_s) / 2.0;
+    if (r.sampled) {
+      a.mu_max_stable = pi * (2.0 / T - lam[i]) / (2.0 * k[i]);
+      if (options.sign_mode == SignMode::kSign) {
+        a.factor = -inf;  // the plain sign: a period-2 cycle of amplitude k T in s
+        a.spectral_radius = inf;
+        a.stable = false;
+      } else {
+        a.factor = 1.0 - T * (lam[i] + a.band_slope_1_s);  // ERRATA E9
+        a.spectral_radius = detail::zoh_spectral_radius(T, lam[i], a.band_slope_1_s);
+        a.stable = T * (lam[i] + a.band_slope_1_s) < 2.0;
+      }
+      if (!a.stable) r.stable = false;
+      if (a.factor < worst) {
+        worst = a.factor;
+        r.worst_axis = i;
+      }
+    } else {
+      // Continuous time: the law is stable; report what sampling would need.
+      if (a.rate_min_stable_hz > r.axes[r.worst_axis].rate_min_stable_hz) r.worst_axis = i;
+    }
+  }
+  return r;
+}
+
+/// One human-readable paragraph with the numbers of `st` (built at construction, not in step()).
+inline std::string describe(const SmcStability& st) {
+  using detail::fmt;
+  std::string m;
+  const SmcAxisStability& w = st.axes[st.worst_axis];
+  if (!st.sampled) {
+    m = "smc: continuous-time evaluation (period_s = 0), sign = ";
+    m += to_string(st.sign_mode);
+    if (st.sign_mode == SignMode::kSign) {
+      m += "; if sampled, the plain sign chatters at any rate.";
+      return m;
+    }
+    m += "; if sampled with zero-order hold, the band needs T (lambda + 2 k mu / pi) < 2: ";
+    m += "rate >= " + fmt(w.rate_min_stable_hz) + " Hz on " + w.axis + " (k = " + fmt(w.k, 6) +
+         ", mu = " + fmt(w.mu_used) + ", lambda = " + fmt(w.lambda_1_s) +
+         "). Use SmcOptions::sampled(T) for a sampled loop.";
+    return m;
+  }
+  m = "smc: sampled at T = " + fmt(st.period_s * 1e3) + " ms (" + fmt(1.0 / st.period_s) +
+      " Hz), sign = " + to_string(st.sign_mode) + ": ";
+  if (st.sign_mode == SignMode::kSign) {
+    m += "UNSTABLE: the plain sign under zero-order hold chatters at period 2 with amplitude k T "
+         "in s on every axis (k T = " +
+         fmt(w.k * st.period_s) + " on " + w.axis +
+         "). Use SmcOptions::sampled(T) (arctan with the band sized from T).";
+    return m;
+  }
+  std::string bad, capped;
+  for (const auto& a : st.axes) {
+    if (!a.stable) bad += std::string(bad.empty() ? "" : ", ") + a.axis;
+    if (a.capped) capped += std::string(capped.empty() ? "" : ", ") + a.axis;
+  }
+  if (!st.stable) {
+    m += "UNSTABLE inside the smoothing band on " + bad +
+         ": one-step factor 1 - T (lambda + 2 k mu / pi) = " + fmt(w.factor) + " on " + w.axis +
+         " (k = " + fmt(w.k, 6) + ", mu = " + fmt(w.mu_used) + ", lambda = " + fmt(w.lambda_1_s) +
+         ", spectral radius " + fmt(w.spectral_radius) +
+         "); stability needs factor > -1. Expect a period-2 limit cycle: the torque flips sign "
+         "every tick and rotors swing between 0 and maximum. At this rate mu must be <= " +
+         fmt(w.mu_max_stable) + "; at this mu the rate must be >= " + fmt(w.rate_min_stable_hz) +
+         " Hz (T <= " + fmt(1e3 / w.rate_min_stable_hz) +
+         " ms). Use SmcOptions::sampled(T), which keeps k and sizes the band from T (ERRATA E9).";
+    return m;
+  }
+  m += "stable inside the band on every axis; worst one-step factor " + fmt(w.factor) + " on " +
+       w.axis + " (spectral radius " + fmt(w.spectral_radius) +
+       ", needs factor > -1; mu <= " + fmt(w.mu_max_stable) + " at this rate).";
+  if (!capped.empty()) {
+    m += " Band slope sized from T on " + capped + ": mu = " + fmt(w.mu_used) + " instead of " +
+         fmt(w.mu_requested) + ", k unchanged.";
+  }
+  return m;
+}
+
+/// The sliding-mode inner loop: roll, pitch, yaw and altitude (Eqs. (20)-(35)).
+template <typename Scalar>
+class Smc {
+ public:
+  /// Validates quad, gains and options (throws ConfigError naming the field), derives k = f + eta
+  /// and runs the sampled-data check. A sampled configuration that would chatter throws unless
+  /// options.allow_unstable_sampling is set; either way stability() holds the numbers.
+  Smc(const QuadParams<Scalar>& quad, const SmcGains<Scalar>& gains,
+      const SmcOptions<Scalar>& options = SmcOptions<Scalar>::paper())
+      : quad_(quad), gains_(gains), options_(options) {
+    ConfigIssues issues = quad.check("quad");
+    ConfigIssues g = gains.check("smc");
+    ConfigIssues o = options.check("smc_options");
+    issues.insert(issues.end(), g.begin(), g.end());
+    issues.insert(issues.end(), o.begin(), o.end());
+    if (issues.empty() && options.size_band_from_period) {
+      const double T = value_of(options.period_s), rho = value_of(options.band_product);
+      const double lam[4] = {value_of(gains.lambda_phi), value_of(gains.lambda_theta),
+                             value_of(gains.lambda_psi), value_of(gains.lambda_z)};
+      static const char* const fields[4] = {"smc.lambda_phi", "smc.lambda_theta", "smc.lambda_psi",
+                                            "smc.lambda_z"};
+      for (int i = 0; i < 4; ++i) {
+        if (!(lam[i] * T < rho)) {
+          issues.push_back({fields[i], lam[i],
+                            "must be < smc_options.band_product / smc_options.period_s = " +
+                                detail::fmt(rho / T) + " to size the band from the period"});
+        }
+      }
+    }
+    throw_if_invalid(issues);
+    stability_ = analyze_sampled_stability(gains, options);
+    message_ = describe(stability_);
+    if (stability_.sampled && !stability_.stable && !options.allow_unstable_sampling) {
+      throw_if_invalid({{"smc_options.period_s", stability_.period_s,
+                         message_ + " (set smc_options.allow_unstable_sampling to build it)"}});
+    }
+    k_ << gains.k_phi(), gains.k_theta(), gains.k_psi(), gains.k_z();  // Eqs. (25), (33), E5
+    lambda_ << gains.lambda_phi, gains.lambda_theta, gains.lambda_psi, gains.lambda_z;
+    for (int i = 0; i < 4; ++i) {
+      // The capped slope, rebuilt in Scalar so AutoDiff derivatives with respect to the gains
+      // flow through the uncapped axes.
+      mu_(i) = stability_.axes[i].capped ? Scalar(stability_.axes[i].mu_used) : gains.mu;
+    }
+    I1_ = (quad.Iyy_kgm2 - quad.Izz_kgm2) / quad.Ixx_kgm2;  // Eq. (21)
+    I2_ = (quad.Izz_kgm2 - quad.Ixx_kgm2) / quad.Iyy_kgm2;  // Eq. (30)
+    I3_ = (quad.Ixx_kgm2 - quad.Iyy_kgm2) / quad.Izz_kgm2;  // Eq. (31)
+    max_thrust_N_ = value_of(options.max_thrust_N) > 0.0
+                        ? options.max_thrust_N
+                        : Scalar(4) * quad.b_Ns2 * quad.omega_sq_max();  // ERRATA E8: 2 m g
+  }
+
+  /// One evaluation of Eqs. (20)-(35). No allocation, no throw, bounded work.
+  /// On NaN/Inf in `x` or `ref` (or an overflowing result) it writes the hover wrench
+  /// [0, 0, 0, m g], zero surfaces and errors, and returns Status::kNonFiniteInput. When
+  /// |cos phi cos theta| < options.min_tilt_cos it returns Status::kTiltLimit with the floored
+  /// denominator and F_z clamped to [0, max_thrust_N].
+  Status step(const State<Scalar>& x, const SmcReference<Scalar>& ref,
+              SmcOutput<Scalar>& out) const noexcept {
+    using namespace state_index;
+    using std::cos;
+    if (!all_finite(x) || !reference_finite(ref)) {
+      safe_output(out);
+      return Status::kNonFiniteInput;
+    }
+    const SignMode mode = options_.sign_mode;
+    const Scalar phid = x(kPhid), thetad = x(kThetad), psid = x(kPsid);
+    // Errors e = x - x_r and their rates.
+    out.error << x(kPhi) - ref.phi, x(kTheta) - ref.theta, x(kPsi) - ref.psi, x(kZ) - ref.z;
+    const Vec4<Scalar> ed(phid - ref.phi_dot, thetad - ref.theta_dot, psid - ref.psi_dot,
+                          x(kZd) - ref.z_dot);
+    out.surface = ed + lambda_.cwiseProduct(out.error);  // Eqs. (20), (30), (31), (32)
+    Vec4<Scalar> sw;                                     // k sgn(s), sgn from Eq. (35) or mode
+    for (int i = 0; i < 4; ++i) sw(i) = k_(i) * detail::smooth_sign(mode, out.surface(i), mu_(i));
+    // Eq. (22)
+    out.wrench(0) =
+        quad_.Ixx_kgm2 * (-thetad * psid * I1_ + ref.phi_ddot - lambda_(0) * ed(0) - sw(0));
+    // Eq. (27)
+    out.wrench(1) =
+        quad_.Iyy_kgm2 * (-phid * psid * I2_ + ref.theta_ddot - lambda_(1) * ed(1) - sw(1));
+    // Eq. (28)
+    out.wrench(2) =
+        quad_.Izz_kgm2 * (-phid * thetad * I3_ + ref.psi_ddot - lambda_(2) * ed(2) - sw(2));
+    // Eq. (29), guarded near 90 deg of tilt.
+    Status status = Status::kOk;
+    Scalar c = cos(x(kPhi)) * cos(x(kTheta));
+    const bool tilt = !(value_of(c) >= value_of(options_.min_tilt_cos));
+    if (tilt) {
+      c = options_.min_tilt_cos;
+      status = Status::kTiltLimit;
+    }
+    Scalar Fz = quad_.mass_kg / c * (quad_.g_m_s2 + ref.z_ddot - lambda_(3) * ed(3) - sw(3));
+    if (tilt) {
+      if (!(value_of(Fz) > 0.0)) Fz = Scalar(0);
+      if (value_of(Fz) > value_of(max_thrust_N_)) Fz = max_thrust_N_;
+    }
+    out.wrench(3) = Fz;
+    if (!all_finite(out.wrench) || !all_finite(out.surface)) {  // overflow of huge inputs
+      safe_output(out);
+      return Status::kNonFiniteInput;
+    }
+    return status;
+  }
+
+  /// The sampled-data check computed at construction (ERRATA E9).
+  const SmcStability& stability() const noexcept { return stability_; }
+  /// stability() as one readable paragraph with the numbers.
+  const std::string& stability_message() const noexcept { return message_; }
+  /// False when the configuration is sampled and would chatter inside the band.
+  bool sampled_stable() const noexcept { return stability_.stable; }
+
+  /// k = f + eta per axis (roll, pitch, yaw, altitude), Eqs. (25), (33) with ERRATA E5.
+  const Vec4<Scalar>& k() const noexcept { return k_; }
+  /// lambda per axis [1/s].
+  const Vec4<Scalar>& lambda() const noexcept { return lambda_; }
+  /// The slope parameter mu used per axis (gains.mu unless sized from the period).
+  const Vec4<Scalar>& mu() const noexcept { return mu_; }
+  /// Thrust bound used under the tilt guard [N].
+  const Scalar& max_thrust_N() const noexcept { return max_thrust_N_; }
+  const QuadParams<Scalar>& params() const noexcept { return quad_; }
+  const SmcGains<Scalar>& gains() const noexcept { return gains_; }
+  const SmcOptions<Scalar>& options() const noexcept { return options_; }
+
+ private:
+  static bool reference_finite(const SmcReference<Scalar>& r) noexcept {
+    return is_finite(r.phi) && is_finite(r.phi_dot) && is_finite(r.phi_ddot) &&
+           is_finite(r.theta) && is_finite(r.theta_dot) && is_finite(r.theta_ddot) &&
+           is_finite(r.psi) && is_finite(r.psi_dot) && is_finite(r.psi_ddot) && is_finite(r.z) &&
+           is_finite(r.z_dot) && is_finite(r.z_ddot);
+  }
+  void safe_output(SmcOutput<Scalar>& out) const noexcept {
+    out.wrench << Scalar(0), Scalar(0), Scalar(0), quad_.mass_kg * quad_.g_m_s2;  // hover
+    out.surface.setZero();
+    out.error.setZero();
+  }
+
+  QuadParams<Scalar> quad_;
+  SmcGains<Scalar> gains_;
+  SmcOptions<Scalar> options_;
+  SmcStability stability_;
+  std::string message_;
+  Vec4<Scalar> k_, lambda_, mu_;
+  Scalar I1_, I2_, I3_, max_thrust_N_;
+};
+
+using SmcD = Smc<double>;
+
+}  // namespace smcmpc
