@@ -24,7 +24,7 @@ struct MixerOutput {
   std::uint8_t saturated_low = 0;   ///< bit i set: rotor i+1 was clipped at 0 (w_hat <= 0)
   std::uint8_t saturated_high = 0;  ///< bit i set: rotor i+1 was clipped at w_max
   /// True when any rotor was clipped.
-  bool any_saturated() const { return (saturated_low | saturated_high) != 0; }
+  bool any_saturated() const noexcept { return (saturated_low | saturated_high) != 0; }
 };
 
 /// Eq. (17) and its inverse. Rotor numbering and signs follow Eqs. (13)-(16).
@@ -85,7 +85,10 @@ class Mixer {
     out.omega_sq_cmd.noalias() = M_inv_ * wrench_cmd;  // Eq. (36)
     for (int i = 0; i < 4; ++i) {
       Scalar w2 = out.omega_sq_cmd(i);
-      if (!is_finite(w2)) {  // overflow of a huge but finite command
+      // A huge but finite command can overflow in Eq. (36). +-Inf is still ordered, so Eq. (37)
+      // clips it like any large value (a huge thrust must not switch the rotors off); only NaN
+      // (Inf - Inf) has no order: that rotor goes to 0 and the status says so.
+      if (std::isnan(value_of(w2))) {
         status = Status::kNonFiniteInput;
         w2 = Scalar(0);
       }

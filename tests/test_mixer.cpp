@@ -1,0 +1,280 @@
+// Tests for include/smcmpc/mixer.hpp: M of Eq. (17) and its inverse (Eq. (36)), the saturation
+// of Eq. (37) with ERRATA E8 (random property test), non-finite and huge inputs, and no allocation.
+#include "smcmpc/mixer.hpp"
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "alloc_counter.hpp"
+#include "test_support.hpp"
+
+// Every member compiles for every scalar.
+template class smcmpc::Mixer<float>;
+template class smcmpc::Mixer<double>;
+template class smcmpc::Mixer<smcmpc::test::AD>;
+template struct smcmpc::MixerOutput<float>;
+template struct smcmpc::MixerOutput<double>;
+template struct smcmpc::MixerOutput<smcmpc::test::AD>;
+
+namespace smcmpc {
+namespace {
+
+template <typename S>
+double tol(double dbl, double flt) {
+  return ScalarTraits<S>::epsilon() > 1e-10 ? flt : dbl;
+}
+
+template <typename Derived>
+Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> vals(
+    const Eigen::MatrixBase<Derived>& m) {
+  Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> out;
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i) out(i, j) = value_of(m(i, j));
+  return out;
+}
+
+template <typename S>
+Vec4<S> from_double(const Eigen::Vector4d& v) {
+  Vec4<S> out;
+  for (int i = 0; i < 4; ++i) out(i) = S(v(i));
+  return out;
+}
+
+template <typename S>
+class MixerTest : public ::testing::Test {};
+TYPED_TEST_SUITE(MixerTest, test::Scalars);
+
+TYPED_TEST(MixerTest, MatrixIsEq17) {
+  using S = TypeParam;
+  const QuadParams<S> q = QuadParams<S>::paper();
+  const Mixer<S> mixer(q);
+  const double lb = value_of(q.l_m) * value_of(q.b_Ns2), d = value_of(q.d_f_Nms2),
+               b = value_of(q.b_Ns2);
+  Eigen::Matrix4d M;
+  // clang-format off
+  M << 0,   0,   -lb, lb,   // Eq. (13): tau_phi = l b (w4^2 - w3^2)
+       -lb, lb,  0,   0,    // Eq. (14): tau_theta = l b (w2^2 - w1^2)
+       d,   d,   -d,  -d,   // Eq. (15): tau_psi = d_f (w1^2 + w2^2 - w3^2 - w4^2)
+       b,   b,   b,   b;    // Eq. (16): F_z = b sum w_i^2
+  // clang-format on
+  EXPECT_MATRIX_NEAR(vals(mixer.M()), M, (tol<S>(1e-18, 1e-10)));
+  // wrench() is M times the squared speeds.
+  const Eigen::Vector4d w(400, 410, 420, 430);
+  EXPECT_MATRIX_NEAR(vals(mixer.wrench(from_double<S>(w))), (M * w.cwiseProduct(w)).eval(),
+                     (tol<S>(1e-12, 1e-5)));
+  // Omega of Eq. (10).
+  EXPECT_NEAR(value_of(Mixer<S>::gyro_omega(from_double<S>(w))), 430 + 420 - 410 - 400, 1e-4);
+}
+
+TYPED_TEST(MixerTest, InverseTimesMatrixIsIdentity) {
+  using S = TypeParam;
+  const Mixer<S> mixer(QuadParams<S>::paper());
+  // M has entries ~1e-6, M^-1 ~1e5: the products are exact to a few eps.
+  EXPECT_MATRIX_NEAR(vals((mixer.M() * mixer.M_inv()).eval()), Eigen::Matrix4d::Identity(),
+                     (tol<S>(1e-13, 1e-5)));
+  EXPECT_MATRIX_NEAR(vals((mixer.M_inv() * mixer.M()).eval()), Eigen::Matrix4d::Identity(),
+                     (tol<S>(1e-13, 1e-5)));
+}
+
+TYPED_TEST(MixerTest, HoverWrenchGivesHoverSpeeds) {
+  using S = TypeParam;
+  const QuadParams<S> q = QuadParams<S>::paper();
+  const Mixer<S> mixer(q);
+  Vec4<S> w;
+  w << S(0), S(0), S(0), q.hover_thrust_N();
+  MixerOutput<S> out;
+  ASSERT_EQ(mixer.mix(w, out), Status::kOk);
+  const double w_h = std::sqrt(0.74 * 9.81 / (4 * 2.9e-5));
+  EXPECT_MATRIX_NEAR(vals(out.omega_rad_s), Eigen::Vector4d::Constant(w_h), (tol<S>(1e-9, 1e-2)));
+  EXPECT_FALSE(out.any_saturated());
+  EXPECT_MATRIX_NEAR(vals(out.wrench_achieved), vals(w), (tol<S>(1e-10, 1e-4)));
+}
+
+TYPED_TEST(MixerTest, RotorWrenchRotorRoundTripsInsideTheBounds) {
+  using S = TypeParam;
+  const QuadParams<S> q = QuadParams<S>::paper();
+  const Mixer<S> mixer(q);
+  const double w_max = value_of(q.omega_max_rad_s());
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> u(0.02 * w_max, 0.98 * w_max);
+  for (int trial = 0; trial < 500; ++trial) {
+    const Eigen::Vector4d w(u(rng), u(rng), u(rng), u(rng));
+    const Vec4<S> wrench = mixer.wrench(from_double<S>(w));
+    MixerOutput<S> out;
+    ASSERT_EQ(mixer.mix(wrench, out), Status::kOk);
+    EXPECT_FALSE(out.any_saturated()) << "trial " << trial;
+    EXPECT_MATRIX_NEAR(vals(out.omega_rad_s), w, (tol<S>(1e-8, 0.5))) << "trial " << trial;
+    EXPECT_MATRIX_NEAR(vals(out.omega_sq_cmd), w.cwiseProduct(w), (tol<S>(1e-5, 300.0)));
+    EXPECT_MATRIX_NEAR(vals(out.wrench_achieved), vals(wrench), (tol<S>(1e-12, 1e-4)));
+  }
+}
+
+// Random wrenches over many orders of magnitude: every output is finite, inside [0, w_max], the
+// saturation bits say exactly which rotors were clipped and at which end (Eq. (37)), and the
+// achieved wrench is M of the clipped squared speeds.
+TYPED_TEST(MixerTest, ClippedOutputsNeverLeaveTheBounds) {
+  using S = TypeParam;
+  const QuadParams<S> q = QuadParams<S>::paper();
+  const Mixer<S> mixer(q);
+  const double w_max = value_of(q.omega_max_rad_s()), w2_max = value_of(q.omega_sq_max());
+  std::mt19937 rng(1234);
+  std::uniform_real_distribution<double> sign(-1.0, 1.0), expo(-4.0, 3.0);
+  int low = 0, high = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    Eigen::Vector4d wd;
+    for (int i = 0; i < 4; ++i) wd(i) = sign(rng) * std::pow(10.0, expo(rng));
+    wd(3) = std::abs(wd(3)) * (trial % 5 == 0 ? -1.0 : 1.0) * 10.0;  // mostly upward thrust [N]
+    const Vec4<S> w = from_double<S>(wd);
+    MixerOutput<S> out;
+    ASSERT_EQ(mixer.mix(w, out), Status::kOk);
+    for (int i = 0; i < 4; ++i) {
+      const double om = value_of(out.omega_rad_s(i)), cmd = value_of(out.omega_sq_cmd(i));
+      ASSERT_TRUE(std::isfinite(om));
+      ASSERT_GE(om, 0.0) << "trial " << trial << " rotor " << i;
+      ASSERT_LE(om, w_max * (1 + 1e-6)) << "trial " << trial << " rotor " << i;
+      const bool is_low = (out.saturated_low >> i) & 1u, is_high = (out.saturated_high >> i) & 1u;
+      EXPECT_EQ(is_low, !(cmd > 0.0));
+      EXPECT_EQ(is_high, cmd >= value_of(mixer.omega_sq_max()));
+      if (is_low) {
+        EXPECT_EQ(om, 0.0);
+      }
+      if (is_high) {
+        EXPECT_NEAR(om, w_max, w_max * 1e-6);
+      }
+      if (!is_low && !is_high) {
+        EXPECT_NEAR(om * om, cmd, w2_max * 1e-5);
+      }
+      low += is_low;
+      high += is_high;
+    }
+    EXPECT_MATRIX_NEAR(vals(out.wrench_achieved), vals(mixer.wrench(out.omega_rad_s)), 1e-12);
+  }
+  EXPECT_GT(low, 100);  // the property test exercised both clips
+  EXPECT_GT(high, 100);
+}
+
+TYPED_TEST(MixerTest, NonFiniteInputGivesStatusAndFiniteOutputs) {
+  using S = TypeParam;
+  const Mixer<S> mixer(QuadParams<S>::paper());
+  const S nan = S(std::numeric_limits<double>::quiet_NaN());
+  const S inf = S(std::numeric_limits<double>::infinity());
+  for (int i = 0; i < 4; ++i) {
+    for (const S& bad : {nan, inf, S(-inf)}) {
+      Vec4<S> w;
+      w << S(0.01), S(-0.01), S(0.001), S(7);
+      w(i) = bad;
+      MixerOutput<S> out;
+      EXPECT_EQ(mixer.mix(w, out), Status::kNonFiniteInput) << "entry " << i;
+      EXPECT_TRUE(all_finite(out.omega_rad_s));
+      EXPECT_TRUE(all_finite(out.wrench_achieved));
+      EXPECT_TRUE(all_finite(out.omega_sq_cmd));
+      EXPECT_EQ(out.saturated_low, 0x0F);  // all rotors off
+      EXPECT_EQ(out.saturated_high, 0);
+    }
+  }
+}
+
+TYPED_TEST(MixerTest, HugeInputsClipInsteadOfOverflowing) {
+  using S = TypeParam;
+  const QuadParams<S> q = QuadParams<S>::paper();
+  const Mixer<S> mixer(q);
+  const double w_max = value_of(q.omega_max_rad_s());
+  // The largest finite value of the scalar: Eq. (36) overflows to +-Inf, which must still clip
+  // to the right end (a huge thrust command must not switch the rotors off).
+  const S huge = S(ScalarTraits<S>::epsilon() > 1e-10 ? double(std::numeric_limits<float>::max())
+                                                      : std::numeric_limits<double>::max());
+  {
+    Vec4<S> w;
+    w << S(0), S(0), S(0), huge;
+    MixerOutput<S> out;
+    EXPECT_EQ(mixer.mix(w, out), Status::kOk);
+    EXPECT_EQ(out.saturated_high, 0x0F);
+    EXPECT_MATRIX_NEAR(vals(out.omega_rad_s), Eigen::Vector4d::Constant(w_max), w_max * 1e-6);
+    EXPECT_TRUE(all_finite(out.wrench_achieved));
+  }
+  {
+    Vec4<S> w;
+    w << S(0), S(0), S(0), S(-huge);
+    MixerOutput<S> out;
+    EXPECT_EQ(mixer.mix(w, out), Status::kOk);
+    EXPECT_EQ(out.saturated_low, 0x0F);
+    EXPECT_MATRIX_NEAR(vals(out.omega_rad_s), Eigen::Vector4d::Zero(), 0.0);
+  }
+  {  // huge roll torque: rotor 4 at w_max, rotor 3 at 0; 1 and 2 keep F_z / (4 b)
+    Vec4<S> w;
+    w << huge, S(0), S(0), S(5);
+    MixerOutput<S> out;
+    EXPECT_EQ(mixer.mix(w, out), Status::kOk);
+    EXPECT_TRUE(all_finite(out.omega_rad_s));
+    EXPECT_EQ(out.saturated_low, 0x04);
+    EXPECT_EQ(out.saturated_high, 0x08);
+    EXPECT_NEAR(value_of(out.omega_rad_s(0)), std::sqrt(5.0 / (4 * value_of(q.b_Ns2))), 1e-1);
+  }
+  {  // Inf - Inf inside Eq. (36): no order, that rotor goes to 0 and the status says so
+    Vec4<S> w;
+    w << S(0), huge, S(0), huge;
+    MixerOutput<S> out;
+    const Status st = mixer.mix(w, out);
+    EXPECT_TRUE(all_finite(out.omega_rad_s));
+    EXPECT_TRUE(all_finite(out.wrench_achieved));
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_GE(value_of(out.omega_rad_s(i)), 0.0);
+      EXPECT_LE(value_of(out.omega_rad_s(i)), w_max * (1 + 1e-6));
+    }
+    EXPECT_TRUE(std::isnan(value_of(out.omega_sq_cmd(0))));  // -a huge + f huge = -Inf + Inf
+    EXPECT_EQ(st, Status::kNonFiniteInput);
+    EXPECT_EQ(out.saturated_low & 0x01, 0x01);
+    EXPECT_EQ(out.saturated_high, 0x0E);
+  }
+}
+
+TYPED_TEST(MixerTest, MixDoesNotAllocate) {
+  using S = TypeParam;
+  const Mixer<S> mixer(QuadParams<S>::paper());
+  Vec4<S> w;
+  w << S(0.01), S(-0.02), S(0.001), S(7);
+  MixerOutput<S> out;
+  Status st = Status::kInvalidArgument;
+  Vec4<S> wr;
+  S om;
+  EXPECT_NO_ALLOCATION(st = mixer.mix(w, out));
+  EXPECT_NO_ALLOCATION(wr = mixer.wrench(out.omega_rad_s));
+  EXPECT_NO_ALLOCATION(om = Mixer<S>::gyro_omega(out.omega_rad_s));
+  EXPECT_EQ(st, Status::kOk);
+  EXPECT_TRUE(all_finite(wr));
+  EXPECT_TRUE(is_finite(om));
+}
+
+TEST(Mixer, AutoDiffCarriesDerivativesThroughTheUnclippedBranch) {
+  using AD = test::AD;
+  const Mixer<AD> mixer(QuadParams<AD>::paper());
+  // d omega_i / d F_z = 1 / (8 b omega_i) from omega_i = sqrt(F_z / (4 b)) at zero torque.
+  Vec4<AD> w;
+  w << AD(0), AD(0), AD(0), AD(6.0, Eigen::Vector2d(1, 0));
+  for (int i = 0; i < 3; ++i) w(i).derivatives().setZero();
+  MixerOutput<AD> out;
+  ASSERT_EQ(mixer.mix(w, out), Status::kOk);
+  const double om = std::sqrt(6.0 / (4 * 2.9e-5));
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(out.omega_rad_s(i).derivatives()(0), 1.0 / (8 * 2.9e-5 * om), 1e-9);
+  }
+}
+
+TEST(Mixer, RejectsInvalidParamsNamingTheField) {
+  QuadParams<double> q = QuadParams<double>::paper();
+  q.b_Ns2 = 0.0;
+  EXPECT_THROW(
+      {
+        try {
+          const Mixer<double> m(q);
+        } catch (const ConfigError& e) {
+          EXPECT_NE(std::string(e.what()).find("quad.b_Ns2"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      ConfigError);
+}
+
+}  // namespace
+}  // namespace smcmpc
