@@ -36,7 +36,7 @@ using DisturbanceAccel = Vec6<Scalar>;
 
 /// Eq. (3): rotation from the body frame to the earth frame, R_EB.
 template <typename Scalar>
-Mat3<Scalar> rotation_EB(const Scalar& phi, const Scalar& theta, const Scalar& psi) {
+Mat3<Scalar> rotation_EB(const Scalar& phi, const Scalar& theta, const Scalar& psi) noexcept {
   using std::cos;
   using std::sin;
   const Scalar cf = cos(phi), sf = sin(phi), ct = cos(theta), st = sin(theta), cp = cos(psi),
