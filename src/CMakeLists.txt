@@ -1,1 +1,30 @@
-# The compiled simulation harness, smcmpc::sim (SUNDIALS CVODE), arrives with the simulator.
+# smcmpc::sim: the compiled simulation harness (CVODE integrator, RK4, multirate scheduler, CSV
+# and JSON output). SUNDIALS is a private dependency: its headers stay in src/sim/*.cpp and
+# src/sim/sundials_compat.hpp; the public headers (src/sim/*.hpp) include only smcmpc and Eigen.
+find_package(SUNDIALS 6.0 REQUIRED CONFIG)
+find_package(nlohmann_json 3 REQUIRED CONFIG)
+
+set(SMCMPC_SIM_SOURCES
+  sim/integrator.cpp
+  sim/cvode_integrator.cpp
+  sim/csv_writer.cpp)
+# The scheduler needs the controller (include/smcmpc/controller.hpp).
+if(EXISTS "${PROJECT_SOURCE_DIR}/include/smcmpc/controller.hpp")
+  list(APPEND SMCMPC_SIM_SOURCES sim/simulator.cpp sim/cases.cpp sim/summary.cpp)
+  set(SMCMPC_SIM_HAS_SIMULATOR ON PARENT_SCOPE)
+  set(SMCMPC_SIM_HAS_SIMULATOR ON)
+endif()
+
+add_library(smcmpc_sim STATIC ${SMCMPC_SIM_SOURCES})
+add_library(smcmpc::sim ALIAS smcmpc_sim)
+target_include_directories(smcmpc_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_features(smcmpc_sim PUBLIC cxx_std_17)
+target_link_libraries(smcmpc_sim
+  PUBLIC smcmpc::smcmpc nlohmann_json::nlohmann_json
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunnonlinsolfixedpoint
+          SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)
+if(SMCMPC_SIM_HAS_SIMULATOR)
+  target_compile_definitions(smcmpc_sim PUBLIC SMCMPC_SIM_HAS_SIMULATOR=1)
+endif()
+set_target_properties(smcmpc_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
+smcmpc_internal_target(smcmpc_sim)

@@ -1,0 +1,46 @@
+/// @file
+/// A small, fast CSV row writer: numbers are formatted with std::to_chars into a buffer that is
+/// written out in large blocks, and flushed on flush() and in the destructor, so a run that stops
+/// early keeps every row it produced.
+#pragma once
+
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace smcmpc::sim {
+
+class CsvWriter {
+ public:
+  /// Opens (truncates) `path`. Throws std::runtime_error naming the path if it cannot.
+  explicit CsvWriter(const std::string& path, int significant_digits = 10);
+  ~CsvWriter();
+  CsvWriter(const CsvWriter&) = delete;
+  CsvWriter& operator=(const CsvWriter&) = delete;
+
+  void header(const std::vector<std::string>& columns);
+  /// Appends a field (a comma goes before every field but the first of a row).
+  void field(double v);
+  void field(long v);
+  void field(const char* s);
+  void end_row();
+  /// Writes the buffer to the file and fflush()es it. Throws on a write error.
+  void flush();
+  const std::string& path() const noexcept { return path_; }
+  long rows() const noexcept { return rows_; }
+
+ private:
+  void sep();
+  void reserve(std::size_t n);
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  std::unique_ptr<char[]> buf_;
+  std::size_t used_ = 0;
+  bool row_start_ = true;
+  int digits_;
+  long rows_ = 0;
+};
+
+}  // namespace smcmpc::sim

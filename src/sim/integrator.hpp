@@ -1,0 +1,85 @@
+/// @file
+/// ODE integrators for the 12-state plant: SUNDIALS CVODE (Adams + fixed point, or BDF + dense
+/// Newton) and a fixed-step classical RK4. Both advance exactly to a requested time and restart
+/// cleanly at a discontinuity. SUNDIALS stays behind the pimpl in cvode_integrator.cpp: nothing
+/// here includes it.
+#pragma once
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "smcmpc/dynamics.hpp"
+
+namespace smcmpc::sim {
+
+using StateD = State<double>;
+
+/// The right-hand side x' = f(t, x). Must not throw; a non-finite dx makes CVODE retry with a
+/// smaller step and finally fail with CV_RHSFUNC_FAIL / CV_REPTD_RHSFUNC_ERR.
+class OdeSystem {
+ public:
+  virtual ~OdeSystem() = default;
+  virtual void rhs(double t_s, const StateD& x, StateD& dx) noexcept = 0;
+};
+
+enum class IntegratorKind {
+  kCvodeAdams,  ///< CVODE, Adams-Moulton + SUNNonlinSol_FixedPoint (non-stiff; the default)
+  kCvodeBdf,    ///< CVODE, BDF + Newton with a dense linear solver (finite-difference Jacobian)
+  kRk4,         ///< classical RK4 with a fixed step (for comparison and speed baselines)
+};
+
+const char* to_string(IntegratorKind k) noexcept;
+
+struct IntegratorSettings {
+  IntegratorKind kind = IntegratorKind::kCvodeAdams;
+  double rtol = 1e-6;         ///< CVODE relative tolerance
+  double atol = 1e-9;         ///< CVODE absolute tolerance (same for every state)
+  long max_steps = 20000;     ///< CVODE internal steps per advance_to() call (mxstep)
+  int fixed_point_accel = 0;  ///< Anderson acceleration vectors for the fixed-point solver
+  double rk4_step_s = 1e-4;   ///< RK4 step upper bound; each interval uses equal sub-steps
+  /// Check every value; empty when valid.
+  ConfigIssues check(const std::string& prefix = "integrator") const;
+};
+
+/// Counters since construction.
+struct IntegratorStats {
+  long steps = 0;      ///< internal steps (RK4: sub-steps)
+  long rhs_evals = 0;  ///< calls of OdeSystem::rhs (CVODE: includes the initial-step estimate)
+  long restarts = 0;   ///< reset() calls (CVODE: CVodeReInit)
+  long error_test_failures = 0;
+  long nonlinear_conv_failures = 0;
+};
+
+/// Thrown by advance_to() when the integrator fails: the message names the CVODE flag and the
+/// time reached, e.g. "CVode failed at t = 12.3456 s (target 12.347 s): CV_TOO_MUCH_WORK (-1)".
+class IntegratorError : public std::runtime_error {
+ public:
+  IntegratorError(const std::string& what, int flag, double t_s)
+      : std::runtime_error(what), flag_(flag), t_s_(t_s) {}
+  int flag() const noexcept { return flag_; }
+  double time_s() const noexcept { return t_s_; }
+
+ private:
+  int flag_;
+  double t_s_;
+};
+
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  /// Starts (or restarts, at a discontinuity of the right-hand side) from (t0, x0): forgets the
+  /// step history, so nothing from before t0 is reused.
+  virtual void reset(double t0_s, const StateD& x0) = 0;
+  /// Integrates from the current time to exactly t_out_s (> current time) and writes x(t_out).
+  /// Throws IntegratorError on failure (the state then holds the last good solution).
+  virtual void advance_to(double t_out_s, StateD& x) = 0;
+  virtual double time_s() const noexcept = 0;
+  virtual IntegratorStats stats() const = 0;
+  virtual IntegratorKind kind() const noexcept = 0;
+};
+
+/// CVODE or RK4 per settings.kind. Throws ConfigError on bad settings. `sys` must outlive it.
+std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings, OdeSystem& sys);
+
+}  // namespace smcmpc::sim
