@@ -60,6 +60,26 @@ constexpr const char* to_string(SignMode m) noexcept {
   return "unknown";
 }
 
+/// How SmcOptions::size_band_from_period lowers a band slope that is too steep for the period.
+enum class BandSizing : std::uint8_t {
+  /// sgn(s) -> sign(s) min(|sgn_mode(s)|, c |s|): the paper's function outside a thin layer,
+  /// a ramp of slope c = sigma_max / k inside it. Keeps mu and k (the library's default).
+  kSlopeLimit = 0,
+  /// mu -> min(mu, pi sigma_max / (2 k)): the whole curve is widened.
+  kScaleMu = 1,
+};
+
+/// Short stable name, for logs and messages.
+constexpr const char* to_string(BandSizing b) noexcept {
+  switch (b) {
+    case BandSizing::kSlopeLimit:
+      return "slope_limit";
+    case BandSizing::kScaleMu:
+      return "scale_mu";
+  }
+  return "unknown";
+}
+
 /// The inner loop's references: phi_r, theta_r from the MPC, psi_r and z_r from the path.
 template <typename Scalar>
 struct SmcReference {
@@ -88,10 +108,11 @@ struct SmcOptions {
   /// does. > 0: the sample period T [s] of a zero-order-hold loop; the constructor then checks the
   /// sampled-data stability of every axis (ERRATA E9).
   Scalar period_s = Scalar(0);
-  /// When true (and period_s > 0), each axis' band slope 2 k mu / pi is capped at
-  /// band_product / T - lambda, i.e. mu_axis = min(gains.mu, pi (band_product / T - lambda) /
-  /// (2 k)). k is unchanged. Needs kArctan or kSaturation.
+  /// When true (and period_s > 0), each axis' band slope (the slope of k sgn(s) at s = 0,
+  /// 2 k mu / pi) is lowered to at most sigma_max = band_product / T - lambda [1/s], in the way
+  /// band_sizing says. k is unchanged. Needs kArctan or kSaturation.
   bool size_band_from_period = false;
+  BandSizing band_sizing = BandSizing::kSlopeLimit;
   /// rho in (0, 2): the target T (lambda + sigma) of a capped axis. 1 puts the reaching mode's
   /// one-step factor at 0 (dead-beat) and leaves a gain margin of 2 either way.
   Scalar band_product = Scalar(1);
@@ -107,8 +128,9 @@ struct SmcOptions {
   /// The paper: Eq. (35) with gains.mu, evaluated in continuous time.
   static SmcOptions paper() { return SmcOptions{}; }
 
-  /// The library's stable sampled-data setting at period T [s] (ERRATA E9): arctan, band slope
-  /// sized from T (band_product = 1), k unchanged.
+  /// The library's stable sampled-data setting at period T [s] (ERRATA E9): the paper's arctan
+  /// with mu and k unchanged, its slope limited to (1/T - lambda)/k inside a thin layer around
+  /// s = 0 (band_product = 1, BandSizing::kSlopeLimit). See docs/smc.md for the choice.
   static SmcOptions sampled(const Scalar& period_s) {
     SmcOptions o;
     o.period_s = period_s;
@@ -152,18 +174,21 @@ struct SmcOptions {
 /// Sampled-data stability of one axis inside the smoothing band (plain doubles, also for
 /// AutoDiff). See the file comment and docs/smc.md.
 struct SmcAxisStability {
-  const char* axis = "";       ///< "roll", "pitch", "yaw", "altitude"
-  double lambda_1_s = 0;       ///< lambda [1/s]
-  double k = 0;                ///< switching gain k = f + eta [1/s^2 units of the axis]
-  double mu_requested = 0;     ///< gains.mu
-  double mu_used = 0;          ///< mu after the sampled-data cap (= mu_requested if not capped)
-  double band_slope_1_s = 0;   ///< sigma = 2 k mu_used / pi [1/s]; +inf for SignMode::kSign
-  double factor = 1;           ///< one-step factor 1 - T (lambda + sigma) (ERRATA E9); 1 if T = 0
-  double spectral_radius = 1;  ///< largest |z| of the exact ZOH linearisation; 1 if T = 0
-  double mu_max_stable = 0;    ///< largest mu with T (lambda + 2 k mu / pi) < 2 at this T
-  double rate_min_stable_hz = 0;  ///< lowest rate 1/T with T (lambda + sigma) < 2 at mu_used
-  bool capped = false;            ///< mu_used < mu_requested
-  bool stable = true;             ///< T (lambda + sigma) < 2 (always true in continuous time)
+  const char* axis = "";        ///< "roll", "pitch", "yaw", "altitude"
+  double lambda_1_s = 0;        ///< lambda [1/s]
+  double k = 0;                 ///< switching gain k = f + eta [1/s^2 units of the axis]
+  double mu_requested = 0;      ///< gains.mu
+  double mu_used = 0;           ///< mu in use (lower than mu_requested only for kScaleMu)
+  double band_slope_1_s = 0;    ///< sigma, slope of k sgn(s) at 0 [1/s]; +inf for SignMode::kSign
+  double slope_limit = 0;       ///< c = sigma / k of the kSlopeLimit ramp [1/unit of s]; 0: none
+  double layer_half_width = 0;  ///< |s| below which the ramp replaces sgn (kSlopeLimit); 0: none
+  double factor = 1;            ///< one-step factor 1 - T (lambda + sigma) (ERRATA E9); 1 if T = 0
+  double spectral_radius = 1;   ///< largest |z| of the exact ZOH linearisation; 1 if T = 0
+  double mu_max_stable = 0;     ///< largest mu with T (lambda + 2 k mu / pi) < 2 at this T
+  double rate_min_stable_hz = 0;    ///< lowest rate 1/T with T (lambda + sigma) < 2 at this sigma
+  double paper_band_slope_1_s = 0;  ///< 2 k mu_requested / pi [1/s], the unsized slope
+  bool capped = false;              ///< sigma was lowered to fit the period
+  bool stable = true;               ///< T (lambda + sigma) < 2 (always true in continuous time)
 };
 
 /// Sampled-data stability of the whole inner loop.
@@ -194,8 +219,16 @@ Eigen::AutoDiffScalar<Der> atan_of(const Eigen::AutoDiffScalar<Der>& x) noexcept
 
 /// Eq. (35) and its alternatives: the function that replaces sgn(s). `mu` [1/unit of s] sets
 /// the slope 2 mu / pi at 0 for kArctan and kSaturation.
+/// `slope_limit` > 0 applies BandSizing::kSlopeLimit: the result is sign(s) min(|f(s)|, c |s|).
 template <typename Scalar>
-Scalar smooth_sign(SignMode mode, const Scalar& s, const Scalar& mu) noexcept {
+Scalar smooth_sign(SignMode mode, const Scalar& s, const Scalar& mu,
+                   const Scalar& slope_limit = Scalar(0)) noexcept {
+  if (value_of(slope_limit) > 0.0 && mode != SignMode::kSign) {
+    const Scalar f = smooth_sign(mode, s, mu);  // ERRATA E9: the ramp takes over near s = 0
+    const Scalar ramp = slope_limit * s;
+    using std::abs;
+    return std::abs(value_of(ramp)) < std::abs(value_of(f)) ? ramp : f;
+  }
   switch (mode) {
     case SignMode::kSign:
       return value_of(s) > 0.0 ? Scalar(1) : (value_of(s) < 0.0 ? Scalar(-1) : Scalar(0));
@@ -264,15 +297,34 @@ SmcStability analyze_sampled_stability(const SmcGains<Scalar>& gains,
     a.k = k[i];
     a.mu_requested = mu;
     a.mu_used = mu;
+    a.paper_band_slope_1_s = options.sign_mode == SignMode::kSign ? inf : 2.0 * k[i] * mu / pi;
+    a.band_slope_1_s = a.paper_band_slope_1_s;
     if (r.sampled && options.size_band_from_period && options.sign_mode != SignMode::kSign) {
-      // ERRATA E9: sigma <= rho / T - lambda, i.e. T (lambda + sigma) <= rho.
-      const double mu_cap = pi * (rho / T - lam[i]) / (2.0 * k[i]);
-      if (mu_cap < mu) {
-        a.mu_used = mu_cap;
+      // ERRATA E9: sigma <= sigma_max = rho / T - lambda, i.e. T (lambda + sigma) <= rho.
+      const double sigma_max = rho / T - lam[i];
+      if (sigma_max < a.paper_band_slope_1_s) {
         a.capped = true;
+        a.band_slope_1_s = sigma_max;
+        if (options.band_sizing == BandSizing::kScaleMu) {
+          a.mu_used = pi * sigma_max / (2.0 * k[i]);
+        } else {
+          a.slope_limit = sigma_max / k[i];
+          // Where the ramp c s meets the sign function: (2/pi) atan(mu s) = c s (bisection on
+          // the concave arctan), or c s = 1 for the boundary layer.
+          const double c = a.slope_limit;
+          if (options.sign_mode == SignMode::kSaturation) {
+            a.layer_half_width = 1.0 / c;
+          } else {
+            double lo = 0.0, hi = 1.0 / c;  // at s = 1/c the ramp is 1 > (2/pi) atan
+            for (int it = 0; it < 200; ++it) {
+              const double mid = 0.5 * (lo + hi);
+              (2.0 / pi * std::atan(mu * mid) > c * mid ? lo : hi) = mid;
+            }
+            a.layer_half_width = 0.5 * (lo + hi);
+          }
+        }
       }
     }
-    a.band_slope_1_s = options.sign_mode == SignMode::kSign ? inf : 2.0 * k[i] * a.mu_used / pi;
     a.rate_min_stable_hz = (lam[i] + a.band_slope_1_s) / 2.0;
     if (r.sampled) {
       a.mu_max_stable = pi * (2.0 / T - lam[i]) / (2.0 * k[i]);
@@ -346,8 +398,13 @@ inline std::string describe(const SmcStability& st) {
        w.axis + " (spectral radius " + fmt(w.spectral_radius) +
        ", needs factor > -1; mu <= " + fmt(w.mu_max_stable) + " at this rate).";
   if (!capped.empty()) {
-    m += " Band slope sized from T on " + capped + ": mu = " + fmt(w.mu_used) + " instead of " +
-         fmt(w.mu_requested) + ", k unchanged.";
+    m += " Band slope sized from T on " + capped + ": " + fmt(w.band_slope_1_s) +
+         " 1/s instead of " + fmt(w.paper_band_slope_1_s) + " 1/s, k unchanged";
+    if (w.slope_limit > 0.0) {
+      m += ", mu unchanged; the ramp acts for |s| < " + fmt(w.layer_half_width) + ".";
+    } else {
+      m += ", mu = " + fmt(w.mu_used) + " instead of " + fmt(w.mu_requested) + ".";
+    }
   }
   return m;
 }
@@ -393,7 +450,10 @@ class Smc {
     for (int i = 0; i < 4; ++i) {
       // The capped slope, rebuilt in Scalar so AutoDiff derivatives with respect to the gains
       // flow through the uncapped axes.
-      mu_(i) = stability_.axes[i].capped ? Scalar(stability_.axes[i].mu_used) : gains.mu;
+      mu_(i) = stability_.axes[i].mu_used < stability_.axes[i].mu_requested
+                   ? Scalar(stability_.axes[i].mu_used)
+                   : gains.mu;
+      slope_limit_(i) = Scalar(stability_.axes[i].slope_limit);
     }
     I1_ = (quad.Iyy_kgm2 - quad.Izz_kgm2) / quad.Ixx_kgm2;  // Eq. (21)
     I2_ = (quad.Izz_kgm2 - quad.Ixx_kgm2) / quad.Iyy_kgm2;  // Eq. (30)
@@ -424,7 +484,8 @@ class Smc {
                           x(kZd) - ref.z_dot);
     out.surface = ed + lambda_.cwiseProduct(out.error);  // Eqs. (20), (30), (31), (32)
     Vec4<Scalar> sw;                                     // k sgn(s), sgn from Eq. (35) or mode
-    for (int i = 0; i < 4; ++i) sw(i) = k_(i) * detail::smooth_sign(mode, out.surface(i), mu_(i));
+    for (int i = 0; i < 4; ++i)
+      sw(i) = k_(i) * detail::smooth_sign(mode, out.surface(i), mu_(i), slope_limit_(i));
     // Eq. (22)
     out.wrench(0) =
         quad_.Ixx_kgm2 * (-thetad * psid * I1_ + ref.phi_ddot - lambda_(0) * ed(0) - sw(0));
@@ -468,6 +529,8 @@ class Smc {
   const Vec4<Scalar>& lambda() const noexcept { return lambda_; }
   /// The slope parameter mu used per axis (gains.mu unless sized from the period).
   const Vec4<Scalar>& mu() const noexcept { return mu_; }
+  /// The kSlopeLimit ramp slope c per axis [1/unit of s]; 0 where none.
+  const Vec4<Scalar>& slope_limit() const noexcept { return slope_limit_; }
   /// Thrust bound used under the tilt guard [N].
   const Scalar& max_thrust_N() const noexcept { return max_thrust_N_; }
   const QuadParams<Scalar>& params() const noexcept { return quad_; }
@@ -492,7 +555,7 @@ class Smc {
   SmcOptions<Scalar> options_;
   SmcStability stability_;
   std::string message_;
-  Vec4<Scalar> k_, lambda_, mu_;
+  Vec4<Scalar> k_, lambda_, mu_, slope_limit_;
   Scalar I1_, I2_, I3_, max_thrust_N_;
 };
 
