@@ -1,0 +1,219 @@
+/// @file
+/// Discrete-time algebraic Riccati equation for the MPC's terminal weight Q_f (paper Sec. III-B,
+/// Eq. (60) with the minus sign of ERRATA E2):
+///   P = A'PA - A'PB (R + B'PB)^-1 B'PA + Q.
+///
+/// Method: the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin 2005), which converges
+/// quadratically to the stabilising solution, followed by an a-posteriori certificate (closed loop
+/// A - BK Schur stable by repeated squaring) and the relative residual. The PBH rank tests
+/// (eigenvalues of A, in double) run only when they are needed: B = 0, a failed iteration, or a
+/// singular Q (detectability). See docs/solvers.md.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <cmath>
+#include <complex>
+#include <limits>
+
+#include "smcmpc/status.hpp"
+#include "smcmpc/types.hpp"
+
+namespace smcmpc {
+
+struct DareSettings {
+  int max_iter = 100;  ///< cap on doubling steps
+  double tol = 1e-15;  ///< relative change of P that ends the iteration (raised to 8 eps of S)
+};
+
+template <typename S, int nx, int nu>
+struct DareResult {
+  Eigen::Matrix<S, nx, nx> P;  ///< stabilising solution (symmetric, >= 0); Q on early failure
+  Eigen::Matrix<S, nu, nx> K;  ///< K = (R + B'PB)^-1 B'PA; u = -K x stabilises
+  Status status;               ///< kOk, kNonFiniteInput, kInvalidArgument (Q not PSD / R not PD),
+                               ///< kNotStabilizable, kNotDetectable, kDareNotConverged
+  int iterations;              ///< doubling steps taken
+  S relative_residual;         ///< ||A'PA - A'PBK + Q - P||_F / ||P||_F (Eq. (60), ERRATA E2)
+};
+
+namespace detail {
+
+/// Spectral radius < 1, certified by repeated squaring (bounded: at most 64 squarings).
+template <int nx>
+bool schur_stable(Eigen::Matrix<double, nx, nx> M) noexcept {
+  for (int k = 0; k < 64; ++k) {
+    const double nrm = M.cwiseAbs().rowwise().sum().maxCoeff();  // infinity norm
+    if (!std::isfinite(nrm) || nrm > 1e100) return false;
+    if (nrm < 0.5) return true;
+    const Eigen::Matrix<double, nx, nx> M2 = M * M;
+    M = M2;
+  }
+  return false;
+}
+
+/// PBH test on the modes |lambda| >= 1 of A: smallest eigenvalue of
+/// (A - lambda I) (A - lambda I)^H + C C^H (stabilisability, C = B) or of its dual form
+/// (detectability: pass A' and C = Q^1/2 via CC' = Q). True when every such mode is reachable.
+template <int nx>
+bool pbh_ok(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nx>& CCt) {
+  using Cplx = std::complex<double>;
+  using CMat = Eigen::Matrix<Cplx, nx, nx>;
+  Eigen::EigenSolver<Eigen::Matrix<double, nx, nx>> es(A, /*computeEigenvectors=*/false);
+  if (es.info() != Eigen::Success) return false;
+  const double scale = std::max(1.0, A.norm() * A.norm() + CCt.norm());
+  for (int i = 0; i < nx; ++i) {
+    const Cplx lam = es.eigenvalues()(i);
+    if (std::abs(lam) < 1.0 - 1e-10) continue;  // stable mode: no condition
+    CMat Am = A.template cast<Cplx>();
+    Am.diagonal().array() -= lam;
+    const CMat Mh = Am * Am.adjoint() + CCt.template cast<Cplx>();
+    Eigen::SelfAdjointEigenSolver<CMat> se(Mh, Eigen::EigenvaluesOnly);
+    if (se.info() != Eigen::Success) return false;
+    if (se.eigenvalues()(0) <= 1e-12 * scale) return false;
+  }
+  return true;
+}
+
+}  // namespace detail
+
+/// Solves Eq. (60) (ERRATA E2) for fixed sizes. No allocation, bounded work, never throws.
+/// Q must be symmetric >= 0, R symmetric > 0 (checked in double).
+template <typename S, int nx, int nu>
+DareResult<S, nx, nu> solve_dare(const Eigen::Matrix<S, nx, nx>& A,
+                                 const Eigen::Matrix<S, nx, nu>& B,
+                                 const Eigen::Matrix<S, nx, nx>& Q,
+                                 const Eigen::Matrix<S, nu, nu>& R,
+                                 const DareSettings& settings = {}) noexcept {
+  using MatX = Eigen::Matrix<S, nx, nx>;
+  using MatXd = Eigen::Matrix<double, nx, nx>;
+  DareResult<S, nx, nu> res;
+  res.P = MatX::Zero();
+  res.K.setZero();
+  res.iterations = 0;
+  res.relative_residual = S(std::numeric_limits<double>::infinity());
+
+  auto val = [](const auto& M) {
+    using M_t = std::decay_t<decltype(M)>;
+    Eigen::Matrix<double, M_t::RowsAtCompileTime, M_t::ColsAtCompileTime> out;
+    for (int j = 0; j < M.cols(); ++j)
+      for (int i = 0; i < M.rows(); ++i) out(i, j) = value_of(M(i, j));
+    return out;
+  };
+  if (!all_finite(A) || !all_finite(B) || !all_finite(Q) || !all_finite(R)) {
+    res.status = Status::kNonFiniteInput;
+    return res;
+  }
+  const MatXd Ad = val(A), Qd = val(Q);
+  const Eigen::Matrix<double, nx, nu> Bd = val(B);
+  const Eigen::Matrix<double, nu, nu> Rd = val(R);
+  // Q >= 0, R > 0, both symmetric (relative tolerance), in double.
+  const double qs = std::max(Qd.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+  const double rs = std::max(Rd.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+  if ((Qd - Qd.transpose()).cwiseAbs().maxCoeff() > 1e-12 * qs ||
+      (Rd - Rd.transpose()).cwiseAbs().maxCoeff() > 1e-12 * rs) {
+    res.status = Status::kInvalidArgument;
+    return res;
+  }
+  Eigen::LDLT<MatXd> qldlt(Qd);
+  bool q_pd = qldlt.info() == Eigen::Success;
+  for (int i = 0; i < nx; ++i) {
+    const double d = qldlt.vectorD()(i);
+    if (d < -1e-12 * qs) {
+      res.status = Status::kInvalidArgument;  // Q not PSD
+      return res;
+    }
+    if (!(d > 1e-12 * qs)) q_pd = false;
+  }
+  Eigen::LLT<Eigen::Matrix<double, nu, nu>> rllt(Rd);
+  if (rllt.info() != Eigen::Success ||
+      rllt.matrixLLT().diagonal().minCoeff() <= 1e-8 * std::sqrt(rs)) {
+    res.status = Status::kInvalidArgument;  // R not PD
+    return res;
+  }
+  // Quick exit for B = 0 (zero thrust): stabilisable only when A itself is stable.
+  if (Bd.cwiseAbs().maxCoeff() == 0.0 && !detail::schur_stable<nx>(Ad)) {
+    res.P = Q;
+    res.status = Status::kNotStabilizable;
+    return res;
+  }
+  auto classify = [&]() {
+    if (!detail::pbh_ok<nx>(Ad, Bd * Bd.transpose())) return Status::kNotStabilizable;
+    if (!detail::pbh_ok<nx>(MatXd(Ad.transpose()), Qd)) return Status::kNotDetectable;
+    return Status::kDareNotConverged;
+  };
+
+  // SDA: A_0 = A, G_0 = B R^-1 B', H_0 = Q; H_k -> P quadratically.
+  Eigen::LLT<Eigen::Matrix<S, nu, nu>> rl(R);
+  const Eigen::Matrix<S, nu, nx> RinvBt = rl.solve(B.transpose());
+  MatX Ak = A, Gk = B * RinvBt, Hk = Q;
+  Gk = (S(0.5) * (Gk + Gk.transpose())).eval();
+  const double tol = std::max(settings.tol, 8.0 * static_cast<double>(ScalarTraits<S>::epsilon()));
+  bool converged = false;
+  Eigen::Matrix<S, nx, 2 * nx> rhs, Y;
+  MatX W, T;
+  for (int k = 0; k < settings.max_iter; ++k) {
+    res.iterations = k + 1;
+    W.noalias() = Gk * Hk;
+    W.diagonal().array() += S(1);
+    Eigen::PartialPivLU<MatX> lu(W);
+    rhs.template leftCols<nx>() = Ak;
+    rhs.template rightCols<nx>() = Gk;
+    Y.noalias() = lu.solve(rhs);  // [W^-1 A_k, W^-1 G_k]
+    // H_{k+1} = H_k + A_k' H_k W^-1 A_k
+    T.noalias() = Hk * Y.template leftCols<nx>();
+    MatX dH;
+    dH.noalias() = Ak.transpose() * T;
+    // G_{k+1} = G_k + A_k W^-1 G_k A_k'
+    T.noalias() = Ak * Y.template rightCols<nx>();
+    Gk.noalias() += T * Ak.transpose();
+    Gk = (S(0.5) * (Gk + Gk.transpose())).eval();
+    // A_{k+1} = A_k W^-1 A_k
+    T.noalias() = Ak * Y.template leftCols<nx>();
+    Ak = T;
+    dH = (S(0.5) * (dH + dH.transpose())).eval();
+    Hk += dH;
+    if (!all_finite(Hk) || !all_finite(Gk) || !all_finite(Ak)) break;
+    const double dn = value_of(dH.norm()), hn = value_of(Hk.norm());
+    if (dn <= tol * hn) {
+      converged = true;
+      break;
+    }
+  }
+  if (!converged) {
+    res.P = Q;
+    res.status = classify();
+    return res;
+  }
+  res.P = Hk;
+  // K = (R + B'PB)^-1 B'PA
+  const Eigen::Matrix<S, nx, nu> PB = res.P * B;
+  Eigen::Matrix<S, nu, nu> Rbar = R;
+  Rbar.noalias() += B.transpose() * PB;
+  Eigen::LLT<Eigen::Matrix<S, nu, nu>> rbl(Rbar);
+  const Eigen::Matrix<S, nu, nx> BtPA = PB.transpose() * A;
+  res.K = rbl.solve(BtPA);
+  // Eq. (60), ERRATA E2: residual A'PA - A'PB K + Q - P
+  MatX Res = Q - res.P;
+  Res.noalias() += A.transpose() * (res.P * A);
+  Res.noalias() -= BtPA.transpose() * res.K;
+  using std::sqrt;
+  const S pn = res.P.norm();
+  res.relative_residual = pn > S(0) ? S(Res.norm() / pn) : S(Res.norm());
+  // Certificate: the closed loop must be Schur stable, else P is not the stabilising solution.
+  const MatXd Acl = val(MatX(A - B * res.K));
+  if (!detail::schur_stable<nx>(Acl)) {
+    res.status = classify();
+    return res;
+  }
+  // Detectability of (A, Q^1/2): automatic when Q > 0.
+  if (!q_pd && !detail::pbh_ok<nx>(MatXd(Ad.transpose()), Qd)) {
+    res.status = Status::kNotDetectable;
+    return res;
+  }
+  res.status = Status::kOk;
+  return res;
+}
+
+}  // namespace smcmpc
