@@ -6,7 +6,7 @@
 /// (ascending). At a breakpoint t_k the value, velocity and acceleration come from the piece that
 /// *starts* at t_k (one-sided from the right), exactly as the paper's half-open intervals
 /// [t_k, t_{k+1}) say. Position is continuous at every Case II breakpoint except z at 40 s, where
-/// the paper's pieces differ by about 0.59 mm (ERRATA E15, kept); velocities jump (see
+/// the paper's pieces differ by about 0.55 mm (ERRATA E15, kept); velocities jump (see
 /// docs/plant.md for the measured jumps).
 #pragma once
 
@@ -189,7 +189,7 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
       out.vel_m_s(1) = zero;
       out.acc_m_s2(1) = zero;
     }
-    // Eq. (72): z_r. The last piece starts 0.59 mm below the middle one (ERRATA E15, kept).
+    // Eq. (72): z_r. The last piece starts 0.55 mm below the middle one (ERRATA E15, kept).
     if (t < t1) {
       out.pos_m(2) = Scalar(0.125) * t_s + Scalar(1);
       out.vel_m_s(2) = Scalar(0.125);
