@@ -1,0 +1,538 @@
+// Tests for include/smcmpc/mpc.hpp: Eqs. (41)-(62) with ERRATA E2, E3, E7, E11, E17.
+#include "smcmpc/mpc.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "alloc_counter.hpp"
+#include "test_support.hpp"
+
+namespace smcmpc {
+// Every member compiles for float and double.
+template class Mpc<double, 10>;
+template class Mpc<float, 10>;
+template class Mpc<double, 3>;
+template struct MpcOptions<test::AD>;
+}  // namespace smcmpc
+
+namespace {
+
+using smcmpc::Mpc;
+using smcmpc::MpcOptions;
+using smcmpc::MpcSettings;
+using smcmpc::QuadParams;
+using smcmpc::Status;
+using smcmpc::ThrustModel;
+using smcmpc::test::AD;
+
+template <typename Derived>
+Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> values(
+    const Eigen::MatrixBase<Derived>& m) {
+  return m.unaryExpr([](const typename Derived::Scalar& x) { return smcmpc::value_of(x); });
+}
+
+double rel_err(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).cwiseAbs().maxCoeff() / std::max(1e-300, b.cwiseAbs().maxCoeff());
+}
+
+// ---------------------------------------------------------------- prediction, Eqs. (46)-(54)
+
+template <typename S>
+class MpcPredictionTyped : public ::testing::Test {};
+TYPED_TEST_SUITE(MpcPredictionTyped, smcmpc::test::Scalars);
+
+// The condensed prediction (Eqs. (46), (50), (51) with ERRATA E3, (53)) equals stepping
+// Eq. (43) N times.
+TYPED_TEST(MpcPredictionTyped, CondensedPredictionEqualsStepping) {
+  using S = TypeParam;
+  using M = Mpc<double, 10>;  // sizes only
+  constexpr int N = 10;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> d(-1, 1);
+  const double tol = std::is_same<S, float>::value ? 2e-5 : 1e-12;
+  for (int trial = 0; trial < 20; ++trial) {
+    const S dt = S(0.01 * (1 + trial % 3)), c = S(0.0981 * (1 + 0.2 * d(rng)));
+    Eigen::Matrix<S, 4, 4> A;
+    A << S(1), dt, S(0), S(0), S(0), S(1), S(0), S(0), S(0), S(0), S(1), dt, S(0), S(0), S(0), S(1);
+    Eigen::Matrix<S, 4, 2> B;
+    B << S(0), S(0), c, S(0), S(0), S(0), S(0), c;
+    Eigen::Matrix<S, 4 * N, 4> F;
+    Eigen::Matrix<S, 4 * N, 2 * N> H;
+    Eigen::Matrix<S, 4, 2 * N> Bbar;
+    Eigen::Matrix<S, 4, 4> AN;
+    Mpc<S, N>::build_prediction(A, B, F, H, Bbar, AN);
+    EXPECT_MATRIX_NEAR(values(A), values(Mpc<S, N>::make_A(dt)), 0.0);
+    Eigen::Matrix<S, 4, 1> xi;
+    Eigen::Matrix<S, 2 * N, 1> U;
+    for (int i = 0; i < 4; ++i) xi(i) = S(d(rng));
+    for (int i = 0; i < 2 * N; ++i) U(i) = S(0.2 * d(rng));
+    const Eigen::Matrix<S, 4 * N, 1> Xi = F * xi + H * U;
+    const Eigen::Matrix<S, 4, 1> xiN = AN * xi + Bbar * U;
+    Eigen::Matrix<S, 4, 1> x = xi;
+    for (int k = 0; k < N; ++k) {
+      EXPECT_MATRIX_NEAR(values(Eigen::Matrix<S, 4, 1>(Xi.template segment<4>(4 * k))), values(x),
+                         tol)
+          << "xi(k+" << k << ")";
+      const Eigen::Matrix<S, 4, 1> next = A * x + B * U.template segment<2>(2 * k);  // Eq. (43)
+      x = next;
+    }
+    EXPECT_MATRIX_NEAR(values(xiN), values(x), tol) << "xi(k+N), Eq. (53)";
+  }
+  (void)sizeof(M);
+}
+
+// ---------------------------------------------------------------- helpers
+
+MpcSettings<double> paper_settings() { return MpcSettings<double>::paper(); }
+
+MpcOptions<double> scheduled_options() {
+  MpcOptions<double> o;
+  o.thrust_model = ThrustModel::kScheduled;
+  o.reschedule_rel_tol = 0.0;
+  o.thrust_band_min = 0.5;
+  o.thrust_band_max = 1.5;
+  return o;
+}
+
+/// Reference window holding (x_r, 0, y_r, 0) at every sample.
+Mpc<double>::ReferenceWindow constant_window(double xr, double yr) {
+  Mpc<double>::ReferenceWindow w;
+  for (int i = 0; i <= 10; ++i) w.col(i) << xr, 0.0, yr, 0.0;
+  return w;
+}
+
+// ---------------------------------------------------------------- independent check, LQR
+
+// With the bounds inactive and a constant reference (an equilibrium of Eq. (43)), the MPC is the
+// finite-horizon LQR of the error with terminal weight Q_f. A backward Riccati recursion from
+// P_N = Q_f gives gains K_i; simulating u_i = -K_i e_i reproduces the whole sequence U, and since
+// Q_f solves Eq. (60), K_0 is the DARE gain: u(k) = -K e(k).
+TEST(MpcLqr, UnconstrainedSequenceEqualsFiniteHorizonRiccatiAndFirstMoveEqualsDareGain) {
+  const QuadParams<double> quad = QuadParams<double>::paper();
+  const MpcSettings<double> set = paper_settings();
+  Mpc<double> mpc(quad, set);
+  const Eigen::Matrix4d A = mpc.A_d();
+  const Eigen::Matrix<double, 4, 2> B = mpc.B_d();
+  const Eigen::Matrix4d Q = set.Q;
+  const Eigen::Matrix2d R = set.R;
+  // Backward recursion (independent of the condensed matrices).
+  std::vector<Eigen::Matrix<double, 2, 4>> K(10);
+  Eigen::Matrix4d P = mpc.Q_f();
+  for (int i = 9; i >= 0; --i) {
+    const Eigen::Matrix2d S = R + B.transpose() * P * B;
+    K[i] = S.ldlt().solve(B.transpose() * P * A);
+    P = Q + A.transpose() * P * (A - B * K[i]);
+  }
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> d(-1, 1);
+  int checked = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const double xr = 2 * d(rng), yr = 2 * d(rng);
+    const auto w = constant_window(xr, yr);
+    const Eigen::Vector4d r(xr, 0, yr, 0);
+    const Eigen::Vector4d e(0.004 * d(rng), 0.02 * d(rng), 0.004 * d(rng), 0.02 * d(rng));
+    mpc.reset();
+    Eigen::Vector2d u;
+    ASSERT_EQ(mpc.step(r + e, w, u), Status::kOk);
+    const Eigen::Matrix<double, 20, 1> U = mpc.solution();
+    ASSERT_LT(U.cwiseAbs().maxCoeff(), 0.19) << "bounds must be inactive for this check";
+    Eigen::Vector4d x = e;
+    for (int i = 0; i < 10; ++i) {
+      const Eigen::Vector2d ui = -K[i] * x;
+      EXPECT_MATRIX_NEAR(U.segment<2>(2 * i), ui, 1e-10) << "u(k+" << i << ")";
+      x = A * x + B * ui;
+    }
+    EXPECT_MATRIX_NEAR(u, (-mpc.lqr_gain() * e).eval(), 1e-10);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 50);
+  // Since Q_f solves the DARE, every finite-horizon gain is the DARE gain.
+  for (int i = 0; i < 10; ++i) EXPECT_MATRIX_NEAR(K[i], mpc.lqr_gain(), 1e-9);
+}
+
+// A time-varying reference: augment the state with a constant 1 so the tracking cost is a plain
+// time-varying LQR, z = [xi; 1], e_i = [I, -r_i] z. The backward recursion from
+// P_N = [I, -r_N]' Q_f [I, -r_N] reproduces the MPC's whole sequence.
+TEST(MpcLqr, TrackingSequenceEqualsAugmentedRiccati) {
+  const QuadParams<double> quad = QuadParams<double>::paper();
+  const MpcSettings<double> set = paper_settings();
+  Mpc<double> mpc(quad, set);
+  using M5 = Eigen::Matrix<double, 5, 5>;
+  M5 Az = M5::Zero();
+  Az.topLeftCorner<4, 4>() = mpc.A_d();
+  Az(4, 4) = 1;
+  Eigen::Matrix<double, 5, 2> Bz = Eigen::Matrix<double, 5, 2>::Zero();
+  Bz.topRows<4>() = mpc.B_d();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> d(-1, 1);
+  for (int trial = 0; trial < 30; ++trial) {
+    // A slow circle-like reference with a consistent velocity, and a state close to it.
+    const double ph = 3 * d(rng), w = 0.1 + 0.05 * d(rng), rad = 1 + d(rng) * 0.5;
+    Mpc<double>::ReferenceWindow win;
+    for (int i = 0; i <= 10; ++i) {
+      const double t = ph + 0.01 * i;
+      win.col(i) << rad * std::cos(w * t), -rad * w * std::sin(w * t), rad * std::sin(w * t),
+          rad * w * std::cos(w * t);
+    }
+    const Eigen::Vector4d xi =
+        win.col(0) + Eigen::Vector4d(0.003 * d(rng), 0.01 * d(rng), 0.003 * d(rng), 0.01 * d(rng));
+    auto Ez = [&](int i) {
+      Eigen::Matrix<double, 4, 5> E;
+      E.leftCols<4>().setIdentity();
+      E.col(4) = -win.col(i);
+      return E;
+    };
+    std::vector<Eigen::Matrix<double, 2, 5>> K(10);
+    M5 P = Ez(10).transpose() * mpc.Q_f() * Ez(10);
+    for (int i = 9; i >= 0; --i) {
+      const Eigen::Matrix2d S = set.R + Bz.transpose() * P * Bz;
+      K[i] = S.ldlt().solve(Bz.transpose() * P * Az);
+      P = Ez(i).transpose() * set.Q * Ez(i) + Az.transpose() * P * (Az - Bz * K[i]);
+    }
+    mpc.reset();
+    Eigen::Vector2d u;
+    ASSERT_EQ(mpc.step(xi, win, u), Status::kOk);
+    ASSERT_LT(mpc.solution().cwiseAbs().maxCoeff(), 0.19);
+    Eigen::Matrix<double, 5, 1> z;
+    z << xi, 1.0;
+    for (int i = 0; i < 10; ++i) {
+      const Eigen::Vector2d ui = -K[i] * z;
+      EXPECT_MATRIX_NEAR(mpc.solution().segment<2>(2 * i), ui, 1e-10) << "u(k+" << i << ")";
+      z = Az * z + Bz * ui;
+    }
+  }
+}
+
+// ---------------------------------------------------------------- the data file
+
+struct QpRecord {
+  double c, Fz;
+  Eigen::Vector4d xi;
+  Eigen::Matrix<double, 4, 11> yr;
+  Eigen::Matrix4d P;
+  Eigen::Matrix<double, 20, 20> H;
+  Eigen::Matrix<double, 20, 1> g, U;
+  int episode, step;
+};
+
+std::vector<QpRecord> load_records() {
+  std::vector<QpRecord> out;
+  std::ifstream f(SMCMPC_QP_DATA_FILE, std::ios::binary);
+  if (!f) return out;
+  char magic[8];
+  std::int64_t hdr[7];
+  double fh[16];
+  f.read(magic, 8);
+  f.read(reinterpret_cast<char*>(hdr), sizeof hdr);
+  f.read(reinterpret_cast<char*>(fh), sizeof fh);
+  if (std::memcmp(magic, "MPCQP01", 7) != 0 || hdr[1] != 20 || hdr[4] != 10 || hdr[5] != 530) {
+    return out;
+  }
+  std::vector<double> rec(530);
+  for (std::int64_t p = 0; p < hdr[0]; ++p) {
+    f.read(reinterpret_cast<char*>(rec.data()), 530 * sizeof(double));
+    if (!f) break;
+    QpRecord r;
+    r.episode = int(rec[0]);
+    r.step = int(rec[1]);
+    r.c = rec[2];
+    r.Fz = rec[3];
+    for (int i = 0; i < 4; ++i) r.xi(i) = rec[4 + i];
+    for (int k = 0; k < 11; ++k)
+      for (int i = 0; i < 4; ++i) r.yr(i, k) = rec[8 + 4 * k + i];
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) r.P(i, j) = rec[52 + 4 * i + j];
+    for (int i = 0; i < 20; ++i)
+      for (int j = 0; j < 20; ++j) r.H(i, j) = rec[68 + 20 * i + j];
+    for (int i = 0; i < 20; ++i) {
+      r.g(i) = rec[468 + i];
+      r.U(i) = rec[488 + i];
+    }
+    out.push_back(r);
+  }
+  return out;
+}
+
+const std::vector<QpRecord>& records() {
+  static const std::vector<QpRecord> r = load_records();
+  return r;
+}
+
+// For every problem of mpc_qp_2k.bin: with the problem's thrust (c = F_z dt / m) the scheduled
+// MPC builds the same Q_f, H and g and finds the same optimum. Consecutive records are
+// consecutive steps, so this also exercises the warm start.
+TEST(MpcDataFile, BuildsSameHessianGradientAndSolution) {
+  const auto& recs = records();
+  ASSERT_EQ(recs.size(), 2000u) << "cannot read " << SMCMPC_QP_DATA_FILE;
+  const QuadParams<double> quad = QuadParams<double>::paper();
+  Mpc<double> mpc(quad, paper_settings(), scheduled_options());
+  double worst_H = 0, worst_g = 0, worst_P = 0, worst_U = 0, worst_c = 0;
+  long iters = 0;
+  int max_iters = 0;
+  for (const QpRecord& r : recs) {
+    if (r.step == 0) mpc.reset();
+    ASSERT_EQ(mpc.update_thrust(r.Fz), Status::kOk);
+    worst_c = std::max(worst_c, std::abs(mpc.thrust_factor() - r.c) / r.c);
+    Eigen::Vector2d u;
+    ASSERT_EQ(mpc.step(r.xi, r.yr, u), Status::kOk);
+    worst_P = std::max(worst_P, rel_err(mpc.Q_f(), r.P));
+    worst_H = std::max(worst_H, rel_err(mpc.hessian(), r.H));
+    worst_g = std::max(worst_g, rel_err(mpc.gradient(), r.g));
+    worst_U = std::max(worst_U, (mpc.solution() - r.U).cwiseAbs().maxCoeff());
+    EXPECT_MATRIX_NEAR(u, (r.U.head<2>()), 1e-9);
+    iters += mpc.qp_iterations();
+    max_iters = std::max(max_iters, mpc.qp_iterations());
+  }
+  EXPECT_LE(worst_c, 1e-14);
+  EXPECT_LE(worst_P, 1e-10);
+  EXPECT_LE(worst_H, 1e-10);
+  EXPECT_LE(worst_g, 1e-10);
+  EXPECT_LE(worst_U, 1e-9);
+  std::printf(
+      "data file: max rel err Q_f %.2e, H %.2e, g %.2e; max |U - U*| %.2e; "
+      "QP subspace solves mean %.2f max %d\n",
+      worst_P, worst_H, worst_g, worst_U, double(iters) / recs.size(), max_iters);
+}
+
+// A fixed-thrust MPC built for one problem's thrust gives the same H and g (the constructor
+// path, not the rescheduling path), and the paper's structure: H(even, odd) = 0 exactly.
+TEST(MpcDataFile, FixedThrustConstructionMatches) {
+  const auto& recs = records();
+  ASSERT_EQ(recs.size(), 2000u);
+  for (std::size_t p = 0; p < recs.size(); p += 97) {
+    const QpRecord& r = recs[p];
+    MpcOptions<double> o;
+    o.model_thrust_N = r.Fz;
+    Mpc<double> mpc(QuadParams<double>::paper(), paper_settings(), o);
+    Eigen::Vector2d u;
+    ASSERT_EQ(mpc.step(r.xi, r.yr, u), Status::kOk);
+    EXPECT_LE(rel_err(mpc.hessian(), r.H), 1e-10);
+    EXPECT_LE(rel_err(mpc.gradient(), r.g), 1e-10);
+    EXPECT_MATRIX_NEAR(mpc.solution(), r.U, 1e-9);
+    for (int i = 0; i < 20; ++i)
+      for (int j = (i + 1) % 2; j < 20; j += 2) ASSERT_EQ(mpc.hessian()(i, j), 0.0);
+    EXPECT_TRUE(mpc.qp().decoupled());
+  }
+}
+
+// float: same problems, single precision; the solution agrees to float accuracy.
+TEST(MpcDataFile, FloatInstantiationAgrees) {
+  const auto& recs = records();
+  ASSERT_EQ(recs.size(), 2000u);
+  MpcOptions<float> o;
+  o.thrust_model = ThrustModel::kScheduled;
+  o.reschedule_rel_tol = 0.0f;
+  Mpc<float> mpc(QuadParams<float>::paper(), MpcSettings<float>::paper(), o);
+  double worst = 0;
+  for (std::size_t p = 0; p < 400; ++p) {
+    const QpRecord& r = recs[p];
+    ASSERT_EQ(mpc.update_thrust(float(r.Fz)), Status::kOk);
+    Eigen::Vector2f u;
+    const Status s = mpc.step(r.xi.cast<float>(), r.yr.cast<float>(), u);
+    ASSERT_TRUE(s == Status::kOk || s == Status::kQpMaxIterations) << smcmpc::to_string(s);
+    worst = std::max(worst, (mpc.solution().cast<double>() - r.U).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(worst, 2e-3);
+}
+
+// ---------------------------------------------------------------- constraints, Eq. (62)
+
+TEST(MpcConstraints, EveryAppliedInputStaysInTheBox) {
+  Mpc<double> mpc(QuadParams<double>::paper(), paper_settings());
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> d(-1, 1);
+  int active = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const double scale = (k % 3 == 0) ? 10.0 : (k % 3 == 1 ? 1.0 : 0.05);
+    const Eigen::Vector4d xi = scale * Eigen::Vector4d(d(rng), d(rng), d(rng), d(rng));
+    Mpc<double>::ReferenceWindow w;
+    for (int i = 0; i <= 10; ++i) {
+      w.col(i) = scale * Eigen::Vector4d(d(rng), d(rng), d(rng), d(rng));
+    }
+    Eigen::Vector2d u;
+    ASSERT_EQ(mpc.step(xi, w, u), Status::kOk);
+    ASSERT_GE(u.minCoeff(), -0.2);
+    ASSERT_LE(u.maxCoeff(), 0.2);
+    ASSERT_GE(mpc.solution().minCoeff(), -0.2);
+    ASSERT_LE(mpc.solution().maxCoeff(), 0.2);
+    active += (mpc.solution().cwiseAbs().array() == 0.2).any();
+  }
+  EXPECT_GT(active, 1000) << "the test must exercise active bounds";
+}
+
+// ---------------------------------------------------------------- reference window, E11
+
+TEST(MpcReference, WindowSamplesPositionAndVelocityAtTPlusIDt) {
+  smcmpc::HelixTrajectory<double> helix;
+  Mpc<double>::ReferenceWindow w;
+  const double t = 3.21, dt = 0.01;
+  ASSERT_EQ(Mpc<double>::sample_reference(helix, t, dt, w), Status::kOk);
+  for (int i = 0; i <= 10; ++i) {
+    smcmpc::TrajectoryPoint<double> p;
+    helix.evaluate(t + i * dt, p);
+    EXPECT_MATRIX_NEAR(w.col(i),
+                       Eigen::Vector4d(p.pos_m(0), p.vel_m_s(0), p.pos_m(1), p.vel_m_s(1)), 0.0);
+  }
+  // Velocity is tracked: a reference that moves makes the MPC push even at zero position error.
+  Mpc<double> mpc(QuadParams<double>::paper(), paper_settings());
+  ASSERT_EQ(mpc.update_reference(helix, t), Status::kOk);
+  Eigen::Vector4d xi = w.col(0);
+  xi(1) = 0;  // standing still on the path
+  Eigen::Vector2d u;
+  ASSERT_EQ(mpc.step(xi, u), Status::kOk);
+  EXPECT_GT(u.norm(), 1e-3);
+}
+
+class NanTrajectory final : public smcmpc::Trajectory<double> {
+ public:
+  void evaluate(const double&, smcmpc::TrajectoryPoint<double>& out) const noexcept override {
+    out.pos_m.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
+  double default_duration_s() const noexcept override { return 1; }
+};
+
+// ---------------------------------------------------------------- bad input
+
+TEST(MpcBadInput, NonFiniteStateOrReferenceHoldsTheLastMove) {
+  Mpc<double> mpc(QuadParams<double>::paper(), paper_settings());
+  const auto w = constant_window(1.0, -0.5);
+  Eigen::Vector2d u, u0;
+  ASSERT_EQ(mpc.step(Eigen::Vector4d(0.9, 0, -0.45, 0), w, u0), Status::kOk);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(mpc.step(Eigen::Vector4d(nan, 0, 0, 0), w, u), Status::kNonFiniteInput);
+  EXPECT_EQ(u, u0);
+  auto wn = w;
+  wn(2, 5) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(mpc.step(Eigen::Vector4d(0, 0, 0, 0), wn, u), Status::kTrajectoryNonFinite);
+  EXPECT_EQ(u, u0);
+  // update_reference keeps the last good window.
+  ASSERT_EQ(mpc.set_reference(w), Status::kOk);
+  NanTrajectory bad;
+  EXPECT_EQ(mpc.update_reference(bad, 0.0), Status::kTrajectoryNonFinite);
+  EXPECT_EQ(mpc.reference(), w);
+  EXPECT_EQ(mpc.set_reference(wn), Status::kTrajectoryNonFinite);
+  EXPECT_EQ(mpc.reference(), w);
+}
+
+// ---------------------------------------------------------------- thrust scheduling, E7
+
+TEST(MpcSchedule, ClipsToBandAndRebuildsOnlyBeyondTolerance) {
+  const QuadParams<double> quad = QuadParams<double>::paper();
+  const double mg = quad.hover_thrust_N();
+  MpcOptions<double> o;
+  o.thrust_model = ThrustModel::kScheduled;
+  o.reschedule_rel_tol = 0.01;
+  Mpc<double> mpc(quad, paper_settings(), o);
+  EXPECT_EQ(mpc.rebuild_count(), 1);
+  EXPECT_DOUBLE_EQ(mpc.model_thrust_N(), mg);
+  EXPECT_EQ(mpc.update_thrust(1.005 * mg), Status::kOk);  // within 1 %: no rebuild
+  EXPECT_EQ(mpc.rebuild_count(), 1);
+  EXPECT_EQ(mpc.update_thrust(-3.0), Status::kOk);  // negative command: clipped to 0.5 m g
+  EXPECT_EQ(mpc.rebuild_count(), 2);
+  EXPECT_DOUBLE_EQ(mpc.model_thrust_N(), 0.5 * mg);
+  EXPECT_DOUBLE_EQ(mpc.B_d()(1, 0), 0.5 * mg * 0.01 / quad.mass_kg);
+  EXPECT_EQ(mpc.update_thrust(100.0), Status::kOk);
+  EXPECT_DOUBLE_EQ(mpc.model_thrust_N(), 1.5 * mg);
+  EXPECT_EQ(mpc.update_thrust(std::numeric_limits<double>::quiet_NaN()), Status::kNonFiniteInput);
+  EXPECT_DOUBLE_EQ(mpc.model_thrust_N(), 1.5 * mg);
+  // The rebuilt model equals a fixed model built for that thrust.
+  MpcOptions<double> f;
+  f.model_thrust_N = 1.5 * mg;
+  Mpc<double> fixed(quad, paper_settings(), f);
+  EXPECT_LE(rel_err(mpc.hessian(), fixed.hessian()), 1e-14);
+  EXPECT_LE(rel_err(mpc.gradient_xi_map(), fixed.gradient_xi_map()), 1e-14);
+  EXPECT_LE(rel_err(mpc.gradient_ref_map(), fixed.gradient_ref_map()), 1e-14);
+  EXPECT_LE(rel_err(mpc.Q_f(), fixed.Q_f()), 1e-14);
+  // Fixed models ignore update_thrust.
+  EXPECT_EQ(fixed.update_thrust(0.3 * mg), Status::kOk);
+  EXPECT_EQ(fixed.rebuild_count(), 1);
+}
+
+// ---------------------------------------------------------------- configuration
+
+bool has_field(const smcmpc::ConfigIssues& issues, const std::string& field) {
+  for (const auto& i : issues)
+    if (i.field == field) return true;
+  return false;
+}
+
+TEST(MpcConfig, RejectsBadFieldsByName) {
+  const QuadParams<double> quad = QuadParams<double>::paper();
+  {
+    MpcSettings<double> s = paper_settings();
+    s.horizon = 12;
+    const auto issues = Mpc<double>::check(quad, s);
+    EXPECT_TRUE(has_field(issues, "mpc.horizon"));
+    EXPECT_THROW(Mpc<double>(quad, s), smcmpc::ConfigError);
+  }
+  {
+    MpcSettings<double> s = paper_settings();
+    s.R(1, 1) = -1;
+    EXPECT_TRUE(has_field(Mpc<double>::check(quad, s, {}, "controller."), "controller.mpc.R"));
+  }
+  {
+    MpcOptions<double> o;
+    o.thrust_band_min = 0;
+    o.qp_max_iter = -2;
+    const auto issues = Mpc<double>::check(quad, paper_settings(), o);
+    EXPECT_TRUE(has_field(issues, "mpc_options.thrust_band_min"));
+    EXPECT_TRUE(has_field(issues, "mpc_options.qp_max_iter"));
+  }
+  {
+    QuadParams<double> q = quad;
+    q.mass_kg = -1;
+    EXPECT_TRUE(has_field(Mpc<double>::check(q, paper_settings()), "quad.mass_kg"));
+  }
+  {
+    // Q = 0: the double integrator's modes are not seen by Q, so Eq. (60) has no stabilising,
+    // detectable solution: the DARE failure is reported against mpc.Q.
+    MpcSettings<double> s = paper_settings();
+    s.Q.setZero();
+    const auto issues = Mpc<double>::check(quad, s);
+    EXPECT_TRUE(has_field(issues, "mpc.Q"));
+    try {
+      Mpc<double> m(quad, s);
+      ADD_FAILURE() << "expected ConfigError";
+    } catch (const smcmpc::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("mpc.Q"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_TRUE(Mpc<double>::check(quad, paper_settings()).empty());
+}
+
+// ---------------------------------------------------------------- real time
+
+TEST(MpcRealTime, StepAndRescheduleDoNotAllocate) {
+  const QuadParams<double> quad = QuadParams<double>::paper();
+  Mpc<double> mpc(quad, paper_settings(), scheduled_options());
+  smcmpc::HelixTrajectory<double> helix;
+  Eigen::Vector2d u;
+  Status s1 = Status::kInvalidArgument, s2 = s1, s3 = s1;
+  EXPECT_NO_ALLOCATION(s1 = mpc.update_reference(helix, 1.0));
+  EXPECT_NO_ALLOCATION(s2 = mpc.step(Eigen::Vector4d(0.3, 0, -0.2, 0.1), u));
+  EXPECT_NO_ALLOCATION(s3 = mpc.update_thrust(1.1 * quad.hover_thrust_N()));
+  EXPECT_EQ(s1, Status::kOk);
+  EXPECT_EQ(s2, Status::kOk);
+  EXPECT_EQ(s3, Status::kOk);
+  EXPECT_EQ(mpc.rebuild_count(), 2);
+}
+
+// A short horizon compiles and works (and checks the template parameter).
+TEST(MpcHorizon, OtherHorizonsWork) {
+  MpcSettings<double> s = paper_settings();
+  s.horizon = 3;
+  Mpc<double, 3> mpc(QuadParams<double>::paper(), s);
+  Mpc<double, 3>::ReferenceWindow w = Mpc<double, 3>::ReferenceWindow::Zero();
+  Eigen::Vector2d u;
+  ASSERT_EQ(mpc.step(Eigen::Vector4d(0.01, 0, -0.01, 0), w, u), Status::kOk);
+  EXPECT_MATRIX_NEAR(u, (-mpc.lqr_gain() * Eigen::Vector4d(0.01, 0, -0.01, 0)).eval(), 1e-10);
+}
+
+}  // namespace
