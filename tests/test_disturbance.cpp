@@ -37,15 +37,6 @@ double tol(double dbl, double flt) {
   return ScalarTraits<S>::epsilon() > 1e-10 ? flt : dbl;
 }
 
-template <typename Derived>
-Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> vals(
-    const Eigen::MatrixBase<Derived>& m) {
-  Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> out;
-  for (Eigen::Index j = 0; j < m.cols(); ++j)
-    for (Eigen::Index i = 0; i < m.rows(); ++i) out(i, j) = value_of(m(i, j));
-  return out;
-}
-
 // Eqs. (65)-(66) written out in double, t >= 20.
 void paper_eq(double t, Eigen::Vector3d& f, Eigen::Vector3d& tau) {
   const double e = std::exp(-0.5 * (t - 20));
@@ -67,19 +58,19 @@ TYPED_TEST(DisturbanceTest, PaperProfileIsZeroBefore20sAndEqs65To66From20s) {
                                                           : std::nextafter(20.0, 0.0);
   for (const double t : {0.0, 10.0, 19.99, below}) {
     dist.evaluate(S(t), f, tau);
-    EXPECT_MATRIX_NEAR(vals(f), Eigen::Vector3d::Zero(), 0.0) << "t = " << t;
-    EXPECT_MATRIX_NEAR(vals(tau), Eigen::Vector3d::Zero(), 0.0) << "t = " << t;
+    EXPECT_MATRIX_NEAR(test::values(f), Eigen::Vector3d::Zero(), 0.0) << "t = " << t;
+    EXPECT_MATRIX_NEAR(test::values(tau), Eigen::Vector3d::Zero(), 0.0) << "t = " << t;
   }
   // The Heaviside step is 1 at t = 20 s exactly (ERRATA E12).
   dist.evaluate(S(20), f, tau);
-  EXPECT_MATRIX_NEAR(vals(f), Eigen::Vector3d(0.1, 0.1, -0.1), (tol<S>(1e-16, 1e-8)));
-  EXPECT_MATRIX_NEAR(vals(tau), Eigen::Vector3d(0, 0, -0.015), (tol<S>(1e-16, 1e-8)));
+  EXPECT_MATRIX_NEAR(test::values(f), Eigen::Vector3d(0.1, 0.1, -0.1), (tol<S>(1e-16, 1e-8)));
+  EXPECT_MATRIX_NEAR(test::values(tau), Eigen::Vector3d(0, 0, -0.015), (tol<S>(1e-16, 1e-8)));
   for (const double t : {20.5, 21.0, 23.7, 30.0, 59.0, 80.0}) {
     Eigen::Vector3d fe, te;
     paper_eq(t, fe, te);
     dist.evaluate(S(t), f, tau);
-    EXPECT_MATRIX_NEAR(vals(f), fe, (tol<S>(1e-16, 1e-7))) << "t = " << t;
-    EXPECT_MATRIX_NEAR(vals(tau), te, (tol<S>(1e-16, 1e-7))) << "t = " << t;
+    EXPECT_MATRIX_NEAR(test::values(f), fe, (tol<S>(1e-16, 1e-7))) << "t = " << t;
+    EXPECT_MATRIX_NEAR(test::values(tau), te, (tol<S>(1e-16, 1e-7))) << "t = " << t;
   }
   ASSERT_EQ(dist.discontinuity_count(), 1);
   EXPECT_EQ(value_of(dist.discontinuity(0)), 20.0);
@@ -95,12 +86,12 @@ TYPED_TEST(DisturbanceTest, AccelerationsAreForceOverMassAndTorqueOverInertia) {
   const DisturbanceAccel<S> d = disturbance_accel(q, f, tau);
   Vec6<double> e;
   e << 0.1 / 0.74, -0.2 / 0.74, 0.3 / 0.74, 0.01 / 0.004, -0.02 / 0.004, 0.015 / 0.0084;
-  EXPECT_MATRIX_NEAR(vals(d), e, (tol<S>(1e-14, 1e-5)));
+  EXPECT_MATRIX_NEAR(test::values(d), e, (tol<S>(1e-14, 1e-5)));
   // The profile overload is evaluate() then the conversion.
   const PaperDisturbance<S> dist;
   dist.evaluate(S(22), f, tau);
-  EXPECT_MATRIX_NEAR(vals(disturbance_accel(dist, q, S(22))), vals(disturbance_accel(q, f, tau)),
-                     0.0);
+  EXPECT_MATRIX_NEAR(test::values(disturbance_accel(dist, q, S(22))),
+                     test::values(disturbance_accel(q, f, tau)), 0.0);
 }
 
 TYPED_TEST(DisturbanceTest, DisturbanceMovesTheHoveringPlant) {
@@ -128,13 +119,13 @@ TYPED_TEST(DisturbanceTest, ConstantAndNoDisturbance) {
   const ConstantDisturbance<S> c(f0, t0, S(5));
   Vec3<S> f, tau;
   c.evaluate(S(4.999), f, tau);
-  EXPECT_MATRIX_NEAR(vals(f), Eigen::Vector3d::Zero(), 0.0);
-  EXPECT_MATRIX_NEAR(vals(tau), Eigen::Vector3d::Zero(), 0.0);
+  EXPECT_MATRIX_NEAR(test::values(f), Eigen::Vector3d::Zero(), 0.0);
+  EXPECT_MATRIX_NEAR(test::values(tau), Eigen::Vector3d::Zero(), 0.0);
   c.evaluate(S(5), f, tau);  // on from the onset, inclusive
-  EXPECT_MATRIX_NEAR(vals(f), vals(f0), 0.0);
-  EXPECT_MATRIX_NEAR(vals(tau), vals(t0), 0.0);
+  EXPECT_MATRIX_NEAR(test::values(f), test::values(f0), 0.0);
+  EXPECT_MATRIX_NEAR(test::values(tau), test::values(t0), 0.0);
   c.evaluate(S(1e6), f, tau);
-  EXPECT_MATRIX_NEAR(vals(f), vals(f0), 0.0);
+  EXPECT_MATRIX_NEAR(test::values(f), test::values(f0), 0.0);
   ASSERT_EQ(c.discontinuity_count(), 1);
   EXPECT_EQ(value_of(c.discontinuity(0)), 5.0);
 
@@ -142,8 +133,8 @@ TYPED_TEST(DisturbanceTest, ConstantAndNoDisturbance) {
   f.setConstant(S(1));
   tau.setConstant(S(1));
   none.evaluate(S(20), f, tau);
-  EXPECT_MATRIX_NEAR(vals(f), Eigen::Vector3d::Zero(), 0.0);
-  EXPECT_MATRIX_NEAR(vals(tau), Eigen::Vector3d::Zero(), 0.0);
+  EXPECT_MATRIX_NEAR(test::values(f), Eigen::Vector3d::Zero(), 0.0);
+  EXPECT_MATRIX_NEAR(test::values(tau), Eigen::Vector3d::Zero(), 0.0);
   EXPECT_EQ(none.discontinuity_count(), 0);
 }
 
@@ -158,8 +149,8 @@ TYPED_TEST(DisturbanceTest, NonFiniteTimeGivesZero) {
           -std::numeric_limits<double>::infinity()}) {
       Vec3<S> f, tau;
       p->evaluate(S(t), f, tau);
-      EXPECT_MATRIX_NEAR(vals(f), Eigen::Vector3d::Zero(), 0.0);
-      EXPECT_MATRIX_NEAR(vals(tau), Eigen::Vector3d::Zero(), 0.0);
+      EXPECT_MATRIX_NEAR(test::values(f), Eigen::Vector3d::Zero(), 0.0);
+      EXPECT_MATRIX_NEAR(test::values(tau), Eigen::Vector3d::Zero(), 0.0);
     }
   }
 }

@@ -29,17 +29,6 @@ double tol(double dbl, double flt) {
   return ScalarTraits<S>::epsilon() > 1e-10 ? flt : dbl;
 }
 
-/// Plain double values of a fixed-size matrix of any scalar (EXPECT_MATRIX_NEAR casts to double,
-/// which AutoDiffScalar does not support).
-template <typename Derived>
-Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> vals(
-    const Eigen::MatrixBase<Derived>& m) {
-  Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> out;
-  for (Eigen::Index j = 0; j < m.cols(); ++j)
-    for (Eigen::Index i = 0; i < m.rows(); ++i) out(i, j) = value_of(m(i, j));
-  return out;
-}
-
 template <typename S>
 Vec4<S> hover_speeds(const QuadParams<S>& q) {
   using std::sqrt;
@@ -60,7 +49,7 @@ TYPED_TEST(DynamicsTest, HoverIsAnEquilibrium) {
   x(kZ) = S(2);
   x(kPsi) = S(0.5);
   const State<S> ds = dyn.derivative(x, hover_speeds(q), DisturbanceAccel<S>::Zero());
-  EXPECT_MATRIX_NEAR(vals(ds), State<double>::Zero(), (tol<S>(1e-12, 1e-5)));
+  EXPECT_MATRIX_NEAR(test::values(ds), State<double>::Zero(), (tol<S>(1e-12, 1e-5)));
 }
 
 TYPED_TEST(DynamicsTest, ZeroRotorsGiveFreeFall) {
@@ -78,7 +67,7 @@ TYPED_TEST(DynamicsTest, ZeroRotorsGiveFreeFall) {
   expected(kX) = 1.0;  // position rates are the velocities
   expected(kZ) = -2.0;
   expected(kZd) = -value_of(q.g_m_s2);  // Eq. (8) with F_z = 0
-  EXPECT_MATRIX_NEAR(vals(ds), expected, (tol<S>(1e-15, 1e-6)));
+  EXPECT_MATRIX_NEAR(test::values(ds), expected, (tol<S>(1e-15, 1e-6)));
   EXPECT_NEAR(value_of(ds(kZd)), -9.81, 1e-6);
 }
 
@@ -176,8 +165,8 @@ TYPED_TEST(DynamicsTest, DisturbanceEntersAsAcceleration) {  // ERRATA E12
   const State<S> ds0 = dyn.derivative(x, hover_speeds(q), DisturbanceAccel<S>::Zero());
   const State<S> ds1 = dyn.derivative(x, hover_speeds(q), d);
   const State<S> diff = ds1 - ds0;
-  EXPECT_MATRIX_NEAR(vals(diff.template head<6>()), Vec6<double>::Zero(), 0.0);
-  EXPECT_MATRIX_NEAR(vals(diff.template tail<6>()), vals(d), (tol<S>(1e-12, 1e-5)));
+  EXPECT_MATRIX_NEAR(test::values(diff.template head<6>()), Vec6<double>::Zero(), 0.0);
+  EXPECT_MATRIX_NEAR(test::values(diff.template tail<6>()), test::values(d), (tol<S>(1e-12, 1e-5)));
 }
 
 TYPED_TEST(DynamicsTest, RotationIsEq3AndItsThirdColumnIsEq4) {
@@ -189,7 +178,7 @@ TYPED_TEST(DynamicsTest, RotationIsEq3AndItsThirdColumnIsEq4) {
                               Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitY()) *
                               Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()))
                                  .toRotationMatrix();
-  EXPECT_MATRIX_NEAR(vals(R), Rd, (tol<S>(1e-15, 1e-6)));
+  EXPECT_MATRIX_NEAR(test::values(R), Rd, (tol<S>(1e-15, 1e-6)));
   // Eq. (4) and Eqs. (6)-(8): the accelerations are R_EB e_z F_z/m - g e_z.
   const QuadParams<S> q = QuadParams<S>::paper();
   const QuadDynamics<S> dyn(q);
@@ -202,7 +191,7 @@ TYPED_TEST(DynamicsTest, RotationIsEq3AndItsThirdColumnIsEq4) {
   const State<S> ds = dyn.derivative_wrench(x, w, S(0), DisturbanceAccel<S>::Zero());
   const Eigen::Vector3d acc =
       Rd.col(2) * (9.0 / value_of(q.mass_kg)) - Eigen::Vector3d(0, 0, value_of(q.g_m_s2));
-  EXPECT_MATRIX_NEAR(vals(ds.template segment<3>(kVel)), acc, (tol<S>(1e-12, 1e-5)));
+  EXPECT_MATRIX_NEAR(test::values(ds.template segment<3>(kVel)), acc, (tol<S>(1e-12, 1e-5)));
 }
 
 TYPED_TEST(DynamicsTest, DerivativesDoNotAllocate) {

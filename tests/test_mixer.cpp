@@ -25,15 +25,6 @@ double tol(double dbl, double flt) {
   return ScalarTraits<S>::epsilon() > 1e-10 ? flt : dbl;
 }
 
-template <typename Derived>
-Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> vals(
-    const Eigen::MatrixBase<Derived>& m) {
-  Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> out;
-  for (Eigen::Index j = 0; j < m.cols(); ++j)
-    for (Eigen::Index i = 0; i < m.rows(); ++i) out(i, j) = value_of(m(i, j));
-  return out;
-}
-
 template <typename S>
 Vec4<S> from_double(const Eigen::Vector4d& v) {
   Vec4<S> out;
@@ -58,10 +49,10 @@ TYPED_TEST(MixerTest, MatrixIsEq17) {
        d,   d,   -d,  -d,   // Eq. (15): tau_psi = d_f (w1^2 + w2^2 - w3^2 - w4^2)
        b,   b,   b,   b;    // Eq. (16): F_z = b sum w_i^2
   // clang-format on
-  EXPECT_MATRIX_NEAR(vals(mixer.M()), M, (tol<S>(1e-18, 1e-10)));
+  EXPECT_MATRIX_NEAR(test::values(mixer.M()), M, (tol<S>(1e-18, 1e-10)));
   // wrench() is M times the squared speeds.
   const Eigen::Vector4d w(400, 410, 420, 430);
-  EXPECT_MATRIX_NEAR(vals(mixer.wrench(from_double<S>(w))), (M * w.cwiseProduct(w)).eval(),
+  EXPECT_MATRIX_NEAR(test::values(mixer.wrench(from_double<S>(w))), (M * w.cwiseProduct(w)).eval(),
                      (tol<S>(1e-12, 1e-5)));
   // Omega of Eq. (10).
   EXPECT_NEAR(value_of(Mixer<S>::gyro_omega(from_double<S>(w))), 430 + 420 - 410 - 400, 1e-4);
@@ -71,9 +62,9 @@ TYPED_TEST(MixerTest, InverseTimesMatrixIsIdentity) {
   using S = TypeParam;
   const Mixer<S> mixer(QuadParams<S>::paper());
   // M has entries ~1e-6, M^-1 ~1e5: the products are exact to a few eps.
-  EXPECT_MATRIX_NEAR(vals((mixer.M() * mixer.M_inv()).eval()), Eigen::Matrix4d::Identity(),
+  EXPECT_MATRIX_NEAR(test::values((mixer.M() * mixer.M_inv()).eval()), Eigen::Matrix4d::Identity(),
                      (tol<S>(1e-13, 1e-5)));
-  EXPECT_MATRIX_NEAR(vals((mixer.M_inv() * mixer.M()).eval()), Eigen::Matrix4d::Identity(),
+  EXPECT_MATRIX_NEAR(test::values((mixer.M_inv() * mixer.M()).eval()), Eigen::Matrix4d::Identity(),
                      (tol<S>(1e-13, 1e-5)));
 }
 
@@ -86,9 +77,10 @@ TYPED_TEST(MixerTest, HoverWrenchGivesHoverSpeeds) {
   MixerOutput<S> out;
   ASSERT_EQ(mixer.mix(w, out), Status::kOk);
   const double w_h = std::sqrt(0.74 * 9.81 / (4 * 2.9e-5));
-  EXPECT_MATRIX_NEAR(vals(out.omega_rad_s), Eigen::Vector4d::Constant(w_h), (tol<S>(1e-9, 1e-2)));
+  EXPECT_MATRIX_NEAR(test::values(out.omega_rad_s), Eigen::Vector4d::Constant(w_h),
+                     (tol<S>(1e-9, 1e-2)));
   EXPECT_FALSE(out.any_saturated());
-  EXPECT_MATRIX_NEAR(vals(out.wrench_achieved), vals(w), (tol<S>(1e-10, 1e-4)));
+  EXPECT_MATRIX_NEAR(test::values(out.wrench_achieved), test::values(w), (tol<S>(1e-10, 1e-4)));
 }
 
 TYPED_TEST(MixerTest, RotorWrenchRotorRoundTripsInsideTheBounds) {
@@ -104,9 +96,10 @@ TYPED_TEST(MixerTest, RotorWrenchRotorRoundTripsInsideTheBounds) {
     MixerOutput<S> out;
     ASSERT_EQ(mixer.mix(wrench, out), Status::kOk);
     EXPECT_FALSE(out.any_saturated()) << "trial " << trial;
-    EXPECT_MATRIX_NEAR(vals(out.omega_rad_s), w, (tol<S>(1e-8, 0.5))) << "trial " << trial;
-    EXPECT_MATRIX_NEAR(vals(out.omega_sq_cmd), w.cwiseProduct(w), (tol<S>(1e-5, 300.0)));
-    EXPECT_MATRIX_NEAR(vals(out.wrench_achieved), vals(wrench), (tol<S>(1e-12, 1e-4)));
+    EXPECT_MATRIX_NEAR(test::values(out.omega_rad_s), w, (tol<S>(1e-8, 0.5))) << "trial " << trial;
+    EXPECT_MATRIX_NEAR(test::values(out.omega_sq_cmd), w.cwiseProduct(w), (tol<S>(1e-5, 300.0)));
+    EXPECT_MATRIX_NEAR(test::values(out.wrench_achieved), test::values(wrench),
+                       (tol<S>(1e-12, 1e-4)));
   }
 }
 
@@ -148,7 +141,8 @@ TYPED_TEST(MixerTest, ClippedOutputsNeverLeaveTheBounds) {
       low += is_low;
       high += is_high;
     }
-    EXPECT_MATRIX_NEAR(vals(out.wrench_achieved), vals(mixer.wrench(out.omega_rad_s)), 1e-12);
+    EXPECT_MATRIX_NEAR(test::values(out.wrench_achieved),
+                       test::values(mixer.wrench(out.omega_rad_s)), 1e-12);
   }
   EXPECT_GT(low, 100);  // the property test exercised both clips
   EXPECT_GT(high, 100);
@@ -190,7 +184,8 @@ TYPED_TEST(MixerTest, HugeInputsClipInsteadOfOverflowing) {
     MixerOutput<S> out;
     EXPECT_EQ(mixer.mix(w, out), Status::kOk);
     EXPECT_EQ(out.saturated_high, 0x0F);
-    EXPECT_MATRIX_NEAR(vals(out.omega_rad_s), Eigen::Vector4d::Constant(w_max), w_max * 1e-6);
+    EXPECT_MATRIX_NEAR(test::values(out.omega_rad_s), Eigen::Vector4d::Constant(w_max),
+                       w_max * 1e-6);
     EXPECT_TRUE(all_finite(out.wrench_achieved));
   }
   {
@@ -199,7 +194,7 @@ TYPED_TEST(MixerTest, HugeInputsClipInsteadOfOverflowing) {
     MixerOutput<S> out;
     EXPECT_EQ(mixer.mix(w, out), Status::kOk);
     EXPECT_EQ(out.saturated_low, 0x0F);
-    EXPECT_MATRIX_NEAR(vals(out.omega_rad_s), Eigen::Vector4d::Zero(), 0.0);
+    EXPECT_MATRIX_NEAR(test::values(out.omega_rad_s), Eigen::Vector4d::Zero(), 0.0);
   }
   {  // huge roll torque: rotor 4 at w_max, rotor 3 at 0; 1 and 2 keep F_z / (4 b)
     Vec4<S> w;

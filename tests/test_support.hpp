@@ -11,6 +11,8 @@
 #include <sstream>
 #include <unsupported/Eigen/AutoDiff>
 
+#include "smcmpc/types.hpp"
+
 namespace smcmpc::test {
 
 using AD = Eigen::AutoDiffScalar<Eigen::Vector2d>;
@@ -23,6 +25,18 @@ inline std::atomic<std::size_t>& new_calls() {
   return n;
 }
 
+/// Plain double values of any matrix (float, double or AutoDiff entries).
+template <typename Derived>
+Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> values(
+    const Eigen::MatrixBase<Derived>& m) {
+  Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> out(m.rows(),
+                                                                                    m.cols());
+  for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    for (Eigen::Index i = 0; i < m.rows(); ++i) out(i, j) = value_of(m(i, j));
+  }
+  return out;
+}
+
 template <typename A, typename B>
 ::testing::AssertionResult matrix_near(const char* ea, const char* eb, const char*,
                                        const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
@@ -30,14 +44,16 @@ template <typename A, typename B>
   if (a.rows() != b.rows() || a.cols() != b.cols()) {
     return ::testing::AssertionFailure() << ea << " and " << eb << " differ in size";
   }
-  const double err = (a.template cast<double>() - b.template cast<double>()).cwiseAbs().maxCoeff();
+  const auto av = values(a);
+  const auto bv = values(b);
+  const double err = (av - bv).cwiseAbs().maxCoeff();
   if (err <= tol) return ::testing::AssertionSuccess();
   std::ostringstream os;
   os << "max |" << ea << " - " << eb << "| = " << err << " > " << tol << "\n"
      << ea << " =\n"
-     << a << "\n"
+     << av << "\n"
      << eb << " =\n"
-     << b;
+     << bv;
   return ::testing::AssertionFailure() << os.str();
 }
 

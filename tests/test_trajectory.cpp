@@ -34,15 +34,6 @@ double tol(double dbl, double flt) {
   return ScalarTraits<S>::epsilon() > 1e-10 ? flt : dbl;
 }
 
-template <typename Derived>
-Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> vals(
-    const Eigen::MatrixBase<Derived>& m) {
-  Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime> out;
-  for (Eigen::Index j = 0; j < m.cols(); ++j)
-    for (Eigen::Index i = 0; i < m.rows(); ++i) out(i, j) = value_of(m(i, j));
-  return out;
-}
-
 /// The trajectory in double, as a 9-vector [pos; vel; acc].
 Eigen::Matrix<double, 9, 1> sample(const Trajectory<double>& tr, double t) {
   TrajectoryPoint<double> p;
@@ -90,9 +81,10 @@ TYPED_TEST(TrajectoryTest, HelixMatchesEqs67To69AtStartQuarterAndEnd) {
     TrajectoryPoint<S> p;
     helix.evaluate(S(t), p);
     const Eigen::Matrix<double, 9, 1> e = helix_eq(t);
-    EXPECT_MATRIX_NEAR(vals(p.pos_m), e.head<3>(), (tol<S>(1e-13, 1e-5))) << "t = " << t;
-    EXPECT_MATRIX_NEAR(vals(p.vel_m_s), e.segment<3>(3), (tol<S>(1e-14, 1e-6))) << "t = " << t;
-    EXPECT_MATRIX_NEAR(vals(p.acc_m_s2), e.tail<3>(), (tol<S>(1e-14, 1e-6))) << "t = " << t;
+    EXPECT_MATRIX_NEAR(test::values(p.pos_m), e.head<3>(), (tol<S>(1e-13, 1e-5))) << "t = " << t;
+    EXPECT_MATRIX_NEAR(test::values(p.vel_m_s), e.segment<3>(3), (tol<S>(1e-14, 1e-6)))
+        << "t = " << t;
+    EXPECT_MATRIX_NEAR(test::values(p.acc_m_s2), e.tail<3>(), (tol<S>(1e-14, 1e-6))) << "t = " << t;
     EXPECT_EQ(value_of(p.yaw_rad), 0.0);
     EXPECT_EQ(value_of(p.yaw_rate_rad_s), 0.0);
     EXPECT_EQ(value_of(p.yaw_acc_rad_s2), 0.0);
@@ -101,11 +93,11 @@ TYPED_TEST(TrajectoryTest, HelixMatchesEqs67To69AtStartQuarterAndEnd) {
   // one full turn at 60 s back over the start, 3 m higher.
   TrajectoryPoint<S> p;
   helix.evaluate(S(0), p);
-  EXPECT_MATRIX_NEAR(vals(p.pos_m), Eigen::Vector3d(1, 0, 0), (tol<S>(1e-15, 1e-6)));
+  EXPECT_MATRIX_NEAR(test::values(p.pos_m), Eigen::Vector3d(1, 0, 0), (tol<S>(1e-15, 1e-6)));
   helix.evaluate(S(15), p);
-  EXPECT_MATRIX_NEAR(vals(p.pos_m), Eigen::Vector3d(-3, 4, 0.75), (tol<S>(1e-14, 1e-5)));
+  EXPECT_MATRIX_NEAR(test::values(p.pos_m), Eigen::Vector3d(-3, 4, 0.75), (tol<S>(1e-14, 1e-5)));
   helix.evaluate(S(60), p);
-  EXPECT_MATRIX_NEAR(vals(p.pos_m), Eigen::Vector3d(1, 0, 3), (tol<S>(1e-13, 1e-5)));
+  EXPECT_MATRIX_NEAR(test::values(p.pos_m), Eigen::Vector3d(1, 0, 3), (tol<S>(1e-13, 1e-5)));
 }
 
 TYPED_TEST(TrajectoryTest, WaypointMatchesEqs70To72AtStartAndEnd) {
@@ -114,19 +106,25 @@ TYPED_TEST(TrajectoryTest, WaypointMatchesEqs70To72AtStartAndEnd) {
   EXPECT_NEAR(value_of(wp.default_duration_s()), 80.0, 0.0);
   TrajectoryPoint<S> p;
   wp.evaluate(S(0), p);  // first pieces
-  EXPECT_MATRIX_NEAR(vals(p.pos_m), Eigen::Vector3d(0.5, 0, 1), (tol<S>(1e-15, 1e-6)));
-  EXPECT_MATRIX_NEAR(vals(p.vel_m_s), Eigen::Vector3d(0, 0.25, 0.125), (tol<S>(1e-15, 1e-6)));
-  EXPECT_MATRIX_NEAR(vals(p.acc_m_s2), Eigen::Vector3d(-0.125, 0, 0), (tol<S>(1e-15, 1e-6)));
+  EXPECT_MATRIX_NEAR(test::values(p.pos_m), Eigen::Vector3d(0.5, 0, 1), (tol<S>(1e-15, 1e-6)));
+  EXPECT_MATRIX_NEAR(test::values(p.vel_m_s), Eigen::Vector3d(0, 0.25, 0.125),
+                     (tol<S>(1e-15, 1e-6)));
+  EXPECT_MATRIX_NEAR(test::values(p.acc_m_s2), Eigen::Vector3d(-0.125, 0, 0),
+                     (tol<S>(1e-15, 1e-6)));
   wp.evaluate(S(80), p);  // last pieces, closed at 80 s
   const double e80 = std::exp(-0.2 * 80 + 8.944);
-  EXPECT_MATRIX_NEAR(vals(p.pos_m), Eigen::Vector3d(3, 2.5 - kPi, e80), (tol<S>(1e-14, 1e-5)));
-  EXPECT_MATRIX_NEAR(vals(p.vel_m_s), Eigen::Vector3d(0, 0, -0.2 * e80), (tol<S>(1e-15, 1e-6)));
-  EXPECT_MATRIX_NEAR(vals(p.acc_m_s2), Eigen::Vector3d(0, 0, 0.04 * e80), (tol<S>(1e-15, 1e-6)));
+  EXPECT_MATRIX_NEAR(test::values(p.pos_m), Eigen::Vector3d(3, 2.5 - kPi, e80),
+                     (tol<S>(1e-14, 1e-5)));
+  EXPECT_MATRIX_NEAR(test::values(p.vel_m_s), Eigen::Vector3d(0, 0, -0.2 * e80),
+                     (tol<S>(1e-15, 1e-6)));
+  EXPECT_MATRIX_NEAR(test::values(p.acc_m_s2), Eigen::Vector3d(0, 0, 0.04 * e80),
+                     (tol<S>(1e-15, 1e-6)));
   EXPECT_EQ(value_of(p.yaw_rad), 0.0);
   // Inside each piece, against the equations.
   for (const double t : {1.0, 7.0, 12.0, 15.0, 25.0, 35.0, 45.0, 70.0}) {
     wp.evaluate(S(t), p);
-    EXPECT_MATRIX_NEAR(vals(p.pos_m), waypoint_pos_eq(t), (tol<S>(1e-14, 1e-5))) << "t = " << t;
+    EXPECT_MATRIX_NEAR(test::values(p.pos_m), waypoint_pos_eq(t), (tol<S>(1e-14, 1e-5)))
+        << "t = " << t;
   }
 }
 

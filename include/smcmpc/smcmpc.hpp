@@ -3,6 +3,8 @@
 #pragma once
 
 #include "smcmpc/dynamics.hpp"
+#include "smcmpc/trajectory.hpp"
+#include "smcmpc/disturbance.hpp"
 #include "smcmpc/mixer.hpp"
 #include "smcmpc/params.hpp"
 #include "smcmpc/status.hpp"
