@@ -3,7 +3,47 @@ add_executable(smcmpc-params 01_params.cpp)
 target_link_libraries(smcmpc-params PRIVATE smcmpc::smcmpc)
 smcmpc_internal_target(smcmpc-params)
 
+# The plots use Debian's python3 + matplotlib (not a pyenv/venv interpreter earlier on PATH).
+find_program(SMCMPC_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT SMCMPC_PYTHON3)
+  find_program(SMCMPC_PYTHON3 python3)
+endif()
+
+if(NOT SMCMPC_SIM_HAS_SIMULATOR)
+  add_custom_target(run-paper-cases
+    COMMAND smcmpc-params
+    USES_TERMINAL
+    COMMENT "Paper configuration (the flights need include/smcmpc/controller.hpp)")
+  return()
+endif()
+
+find_package(CLI11 CONFIG REQUIRED)
+
+add_executable(smcmpc-fly smcmpc_fly.cpp)
+target_link_libraries(smcmpc-fly PRIVATE smcmpc::sim CLI11::CLI11)
+smcmpc_internal_target(smcmpc-fly)
+
+set(SMCMPC_PAPER_RUNS "${CMAKE_BINARY_DIR}/paper-runs")
+set(_fly $<TARGET_FILE:smcmpc-fly>)
+if(SMCMPC_PYTHON3)
+  set(_plot_cmd "${SMCMPC_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/plot_run.py"
+      "${SMCMPC_PAPER_RUNS}/paper/helix.csv" "${SMCMPC_PAPER_RUNS}/paper/waypoints.csv"
+      "${SMCMPC_PAPER_RUNS}/digital/helix.csv" "${SMCMPC_PAPER_RUNS}/digital/waypoints.csv"
+      --out "${SMCMPC_PAPER_RUNS}/plots")
+else()
+  set(_plot_cmd ${CMAKE_COMMAND} -E echo "python3 not found: skipping the plots")
+endif()
+
+# Both cases with the paper preset (continuous inner loop) and with the default digital preset
+# (sampled 1 kHz inner loop): IAE tables on the terminal, CSV + JSON in paper-runs/<preset>/,
+# figures in paper-runs/plots/.
 add_custom_target(run-paper-cases
   COMMAND smcmpc-params
+  COMMAND ${_fly} --case helix --preset paper --out "${SMCMPC_PAPER_RUNS}/paper"
+  COMMAND ${_fly} --case waypoints --preset paper --out "${SMCMPC_PAPER_RUNS}/paper"
+  COMMAND ${_fly} --case helix --preset digital --out "${SMCMPC_PAPER_RUNS}/digital"
+  COMMAND ${_fly} --case waypoints --preset digital --out "${SMCMPC_PAPER_RUNS}/digital"
+  COMMAND ${_plot_cmd}
+  DEPENDS smcmpc-fly smcmpc-params
   USES_TERMINAL
-  COMMENT "Paper configuration (the flights arrive with the simulator)")
+  COMMENT "Flying both paper cases (paper and digital presets) into ${SMCMPC_PAPER_RUNS}")

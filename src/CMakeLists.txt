@@ -10,7 +10,7 @@ set(SMCMPC_SIM_SOURCES
   sim/csv_writer.cpp)
 # The scheduler needs the controller (include/smcmpc/controller.hpp).
 if(EXISTS "${PROJECT_SOURCE_DIR}/include/smcmpc/controller.hpp")
-  list(APPEND SMCMPC_SIM_SOURCES sim/simulator.cpp sim/cases.cpp sim/summary.cpp)
+  list(APPEND SMCMPC_SIM_SOURCES sim/simulator.cpp sim/cases.cpp sim/output.cpp)
   set(SMCMPC_SIM_HAS_SIMULATOR ON PARENT_SCOPE)
   set(SMCMPC_SIM_HAS_SIMULATOR ON)
 endif()

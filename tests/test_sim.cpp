@@ -279,6 +279,19 @@ TEST(SimCsv, WritesHeaderRowsAndSpecials) {
   std::remove(path.c_str());
 }
 
+TEST(SimCsv, NumberFormats) {
+  const std::string path = ::testing::TempDir() + "smcmpc_csv_fmt.csv";
+  {
+    CsvWriter w(path);
+    for (double v : {1.5, -0.001, 123456.789, 3.0, 1e-5, -2.5e10, 0.1234567894, 1e-4}) {
+      w.field(v);
+    }
+    w.end_row();
+  }
+  EXPECT_EQ(slurp(path), "1.5,-0.001,123456.789,3,1e-05,-2.5e+10,0.123456789,0.0001\n");
+  std::remove(path.c_str());
+}
+
 TEST(SimCsv, KeepsRowsWithoutExplicitFlush) {
   const std::string path = ::testing::TempDir() + "smcmpc_csv_test2.csv";
   {

@@ -1,7 +1,8 @@
 /// @file
-/// A small, fast CSV row writer: numbers are formatted with std::to_chars into a buffer that is
-/// written out in large blocks, and flushed on flush() and in the destructor, so a run that stops
-/// early keeps every row it produced.
+/// A small, fast CSV row writer: numbers in [1e-4, 1e9) are written in fixed point with 9
+/// decimals (trailing zeros dropped), others with std::to_chars (significant_digits), into a
+/// buffer that is written out in large blocks, and flushed on flush() and in the destructor, so a
+/// run that stops early keeps every row it produced.
 #pragma once
 
 #include <cstdio>

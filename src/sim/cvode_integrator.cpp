@@ -92,10 +92,13 @@ class CvodeIntegrator final : public Integrator {
     }
   }
 
-  void reset(double t0_s, const StateD& x0) override {
+  void reset(double t0_s, const StateD& x0, double step_hint_s) override {
     accumulate_stats();
     Eigen::Map<StateD>(N_VGetArrayPointer(y_.get())) = x0;
     check_setup("CVodeReInit", CVodeReInit(mem_.get(), t0_s, y_.get()));
+    // 0 lets CVODE estimate the first step itself.
+    const double h0 = settings_.initial_step_s > 0.0 ? settings_.initial_step_s : step_hint_s;
+    check_setup("CVodeSetInitStep", CVodeSetInitStep(mem_.get(), h0 > 0.0 ? h0 : 0.0));
     t_ = t0_s;
     ++restarts_;
   }

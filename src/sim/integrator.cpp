@@ -33,6 +33,7 @@ ConfigIssues IntegratorSettings::check(const std::string& prefix) const {
     out.push_back({prefix + ".fixed_point_accel", double(fixed_point_accel), "must be >= 0"});
   }
   detail::check_positive(out, prefix + ".rk4_step_s", rk4_step_s);
+  detail::check_nonnegative(out, prefix + ".initial_step_s", initial_step_s);
   return out;
 }
 
@@ -44,7 +45,8 @@ class Rk4Integrator final : public Integrator {
  public:
   Rk4Integrator(const IntegratorSettings& s, OdeSystem& sys) : h_max_(s.rk4_step_s), sys_(sys) {}
 
-  void reset(double t0_s, const StateD& x0) override {
+  void reset(double t0_s, const StateD& x0, double step_hint_s) override {
+    (void)step_hint_s;
     t_ = t0_s;
     x_ = x0;
     ++stats_.restarts;

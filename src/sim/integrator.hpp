@@ -38,6 +38,10 @@ struct IntegratorSettings {
   long max_steps = 20000;     ///< CVODE internal steps per advance_to() call (mxstep)
   int fixed_point_accel = 0;  ///< Anderson acceleration vectors for the fixed-point solver
   double rk4_step_s = 1e-4;   ///< RK4 step upper bound; each interval uses equal sub-steps
+  /// CVODE's first step after a (re)start [s]. 0: the caller's hint (the simulator passes the
+  /// time to the next stop, one tick) and, without a hint, CVODE's own estimate (a few extra
+  /// right-hand-side calls). A step that is too long just fails the error test and is cut.
+  double initial_step_s = 0.0;
   /// Check every value; empty when valid.
   ConfigIssues check(const std::string& prefix = "integrator") const;
 };
@@ -69,8 +73,9 @@ class Integrator {
  public:
   virtual ~Integrator() = default;
   /// Starts (or restarts, at a discontinuity of the right-hand side) from (t0, x0): forgets the
-  /// step history, so nothing from before t0 is reused.
-  virtual void reset(double t0_s, const StateD& x0) = 0;
+  /// step history, so nothing from before t0 is reused. `step_hint_s` > 0 suggests the first
+  /// step (see IntegratorSettings::initial_step_s).
+  virtual void reset(double t0_s, const StateD& x0, double step_hint_s = 0.0) = 0;
   /// Integrates from the current time to exactly t_out_s (> current time) and writes x(t_out).
   /// Throws IntegratorError on failure (the state then holds the last good solution).
   virtual void advance_to(double t_out_s, StateD& x) = 0;

@@ -1,0 +1,164 @@
+#include "sim/output.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+
+namespace smcmpc::sim {
+
+std::vector<std::string> csv_columns() {
+  return {"t",           "x",
+          "y",           "z",
+          "phi",         "theta",
+          "psi",         "xd",
+          "yd",          "zd",
+          "phid",        "thetad",
+          "psid",        "x_r",
+          "y_r",         "z_r",
+          "xd_r",        "yd_r",
+          "zd_r",        "psi_r",
+          "u_x",         "u_y",
+          "phi_r",       "theta_r",
+          "tau_phi_cmd", "tau_theta_cmd",
+          "tau_psi_cmd", "Fz_cmd",
+          "tau_phi",     "tau_theta",
+          "tau_psi",     "Fz",
+          "w1",          "w2",
+          "w3",          "w4",
+          "T1",          "T2",
+          "T3",          "T4",
+          "sat_low",     "sat_high",
+          "mpc_updated", "qp_iter",
+          "Fd_x",        "Fd_y",
+          "Fd_z",        "taud_phi",
+          "taud_theta",  "taud_psi",
+          "status"};
+}
+
+CsvTickLogger::CsvTickLogger(const std::string& path, int every)
+    : csv_(path), every_(every < 1 ? 1 : every) {
+  csv_.header(csv_columns());
+}
+
+void CsvTickLogger::on_tick(const TickRecord& r) {
+  if (r.tick % every_ != 0) return;
+  csv_.field(r.t_s);
+  for (int i = 0; i < 12; ++i) csv_.field(r.x(i));
+  for (int i = 0; i < 3; ++i) csv_.field(r.ref.pos_m(i));
+  for (int i = 0; i < 3; ++i) csv_.field(r.ref.vel_m_s(i));
+  csv_.field(r.ref.yaw_rad);
+  csv_.field(r.ctrl.u_xy(0));
+  csv_.field(r.ctrl.u_xy(1));
+  csv_.field(r.ctrl.phi_r);
+  csv_.field(r.ctrl.theta_r);
+  for (int i = 0; i < 4; ++i) csv_.field(r.ctrl.wrench_cmd(i));
+  for (int i = 0; i < 4; ++i) csv_.field(r.ctrl.wrench_achieved(i));
+  for (int i = 0; i < 4; ++i) csv_.field(r.ctrl.omega_rad_s(i));
+  for (int i = 0; i < 4; ++i) csv_.field(r.rotor_thrust_N(i));
+  csv_.field(static_cast<long>(r.ctrl.saturated_low));
+  csv_.field(static_cast<long>(r.ctrl.saturated_high));
+  csv_.field(static_cast<long>(r.ctrl.outer_updated ? 1 : 0));
+  csv_.field(static_cast<long>(r.ctrl.qp_iterations));
+  for (int i = 0; i < 3; ++i) csv_.field(r.dist_force_N(i));
+  for (int i = 0; i < 3; ++i) csv_.field(r.dist_torque_Nm(i));
+  csv_.field(to_string(r.status));
+  csv_.end_row();
+}
+
+void CsvTickLogger::on_finish() { csv_.flush(); }
+
+nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
+  using nlohmann::json;
+  json j;
+  j["case"] = info.case_name;
+  j["preset"] = info.preset;
+  j["ok"] = r.ok;
+  j["error"] = r.error;
+  json iae = json::object();
+  for (int i = 0; i < 6; ++i) iae[kIaeNames[i]] = r.iae[i];
+  j["iae"] = iae;
+  if (info.paper_iae) {
+    json p = json::object(), rel = json::object();
+    for (int i = 0; i < 6; ++i) {
+      p[kIaeNames[i]] = (*info.paper_iae)[i];
+      rel[kIaeNames[i]] = r.iae[i] / (*info.paper_iae)[i] - 1.0;
+    }
+    j["paper_iae"] = p;
+    j["paper_table"] = info.paper_table;
+    j["iae_relative_to_paper"] = rel;
+  }
+  const RunStats& s = r.stats;
+  j["rotor_saturation_fraction"] = s.rotor_saturation_fraction;
+  j["wall_time_s"] = s.wall_time_s;
+  j["sim_time_s"] = s.sim_time_s;
+  j["realtime_factor"] = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0;
+  j["stats"] = {
+      {"ticks", s.ticks},
+      {"mpc_steps", s.mpc_steps},
+      {"qp_iterations_mean", s.qp_iterations_mean},
+      {"qp_iterations_max", s.qp_iterations_max},
+      {"saturated_ticks", s.saturated_ticks},
+      {"non_ok_ticks", s.non_ok_ticks},
+      {"first_non_ok_status", to_string(s.first_non_ok)},
+      {"first_non_ok_t_s", s.first_non_ok_t_s},
+      {"integrator_steps", s.integrator.steps},
+      {"integrator_restarts", s.integrator.restarts},
+      {"rhs_evals", s.rhs_evals},
+      {"error_test_failures", s.integrator.error_test_failures},
+      {"nonlinear_conv_failures", s.integrator.nonlinear_conv_failures},
+  };
+  j["time_breakdown_s"] = {{"controller", s.controller_time_s},
+                           {"integrator", s.integrator_time_s},
+                           {"logging", s.observer_time_s}};
+  j["config"] = {{"inner_mode", to_string(info.inner_mode)},
+                 {"inner_rate_hz", info.inner_rate_hz},
+                 {"outer_rate_hz", info.outer_rate_hz},
+                 {"duration_s", info.duration_s},
+                 {"disturbance", info.disturbance},
+                 {"Jr_kgm2", info.Jr_kgm2},
+                 {"integrator", to_string(info.integrator.kind)},
+                 {"rtol", info.integrator.rtol},
+                 {"atol", info.integrator.atol},
+                 {"u_min", info.u_min},
+                 {"u_max", info.u_max},
+                 {"rotor_thrust_max_N", info.rotor_thrust_max_N},
+                 {"csv", info.csv_path}};
+  return j;
+}
+
+void write_summary_json(const std::string& path, const RunInfo& info, const RunResult& r) {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  f << summary_json(info, r).dump(2) << "\n";
+  if (!f) throw std::runtime_error("write error on " + path);
+}
+
+std::string iae_table(const Iae& ours, const std::optional<Iae>& paper, const std::string& title,
+                      const std::string& paper_label) {
+  std::string s;
+  char line[160];
+  std::snprintf(line, sizeof line, "%s\n", title.c_str());
+  s += line;
+  if (paper) {
+    std::snprintf(line, sizeof line, "  %-6s %12s %12s %9s\n", "state", "ours", paper_label.c_str(),
+                  "diff");
+  } else {
+    std::snprintf(line, sizeof line, "  %-6s %12s\n", "state", "ours");
+  }
+  s += line;
+  for (int i = 0; i < 6; ++i) {
+    if (paper) {
+      std::snprintf(line, sizeof line, "  %-6s %12.6g %12.6g %+8.1f%%\n", kIaeNames[i], ours[i],
+                    (*paper)[i], 100.0 * (ours[i] / (*paper)[i] - 1.0));
+    } else {
+      std::snprintf(line, sizeof line, "  %-6s %12.6g\n", kIaeNames[i], ours[i]);
+    }
+    s += line;
+  }
+  return s;
+}
+
+}  // namespace smcmpc::sim

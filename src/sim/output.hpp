@@ -1,0 +1,60 @@
+/// @file
+/// Run output: the per-tick CSV log (written as the run goes) and the JSON summary.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sim/csv_writer.hpp"
+#include "sim/simulator.hpp"
+
+namespace smcmpc::sim {
+
+/// The CSV columns, in order: t, the 12 states, the references, u_x, u_y, phi_r, theta_r, the
+/// commanded and achieved wrench, rotor speeds and thrusts, saturation bit masks, MPC update and
+/// QP iterations, the disturbance force and torque, and the status name.
+std::vector<std::string> csv_columns();
+
+/// Writes one CSV row per tick. `every` > 1 keeps every n-th tick only.
+class CsvTickLogger final : public TickObserver {
+ public:
+  explicit CsvTickLogger(const std::string& path, int every = 1);
+  void on_tick(const TickRecord& r) override;
+  void on_finish() override;
+  long rows() const noexcept { return csv_.rows(); }
+
+ private:
+  CsvWriter csv_;
+  int every_;
+};
+
+/// What the summary says about the run besides the result.
+struct RunInfo {
+  std::string case_name;  ///< "helix" / "waypoints"
+  std::string preset;     ///< "digital" / "paper" / ...
+  InnerMode inner_mode = InnerMode::kSampled;
+  double inner_rate_hz = 1000, outer_rate_hz = 100;
+  double duration_s = 0;
+  bool disturbance = true;
+  double Jr_kgm2 = 0;
+  IntegratorSettings integrator;
+  std::optional<Iae> paper_iae;  ///< the paper's column, for the relative differences
+  std::string paper_table;
+  double u_min = -0.2, u_max = 0.2;  ///< MPC box, Eq. (62) (for the plots' constraint lines)
+  double rotor_thrust_max_N = 0;     ///< b w_max^2 = m g / 2 (ERRATA E8)
+  std::string csv_path;
+};
+
+/// {"case", "preset", "iae": {x, y, z, phi, theta, psi}, "rotor_saturation_fraction",
+///  "wall_time_s", "sim_time_s", "ok", "error", "stats": {...}, "config": {...}, ...}
+nlohmann::json summary_json(const RunInfo& info, const RunResult& r);
+/// Writes summary_json() to `path` (throws std::runtime_error naming the path on failure).
+void write_summary_json(const std::string& path, const RunInfo& info, const RunResult& r);
+
+/// The IAE table as text: ours beside the paper's column and the relative difference.
+std::string iae_table(const Iae& ours, const std::optional<Iae>& paper, const std::string& title,
+                      const std::string& paper_label);
+
+}  // namespace smcmpc::sim

@@ -1,0 +1,244 @@
+// The multirate scheduler: see simulator.hpp.
+#include "sim/simulator.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+namespace smcmpc::sim {
+
+const char* to_string(InnerMode m) noexcept {
+  return m == InnerMode::kSampled ? "sampled" : "continuous";
+}
+
+StateD paper_initial_state() {
+  StateD x = StateD::Zero();  // ERRATA E14: all velocities and rates zero
+  x(state_index::kX) = -1.0;  // [m]
+  x(state_index::kY) = 0.5;
+  x(state_index::kZ) = 0.0;
+  x(state_index::kPsi) = 0.5;  // [rad]
+  return x;
+}
+
+ConfigIssues SimSettings::check(const std::string& prefix) const {
+  ConfigIssues out = integrator.check(prefix + ".integrator");
+  detail::check_nonnegative(out, prefix + ".duration_s", duration_s);
+  for (int i = 0; i < 12; ++i) {
+    detail::check_finite(out, prefix + ".x0(" + std::to_string(i) + ")", x0(i));
+  }
+  detail::check_positive(out, prefix + ".divergence_limit_m", divergence_limit_m);
+  return out;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// The plant as the integrator sees it. At the end of an integration segment the time-dependent
+/// inputs (disturbance, and in continuous mode the trajectory) take their left limit, so a step
+/// that ends on a discontinuity never sees the value after it.
+class PlantSystem final : public OdeSystem {
+ public:
+  PlantSystem(const QuadParams<double>& quad, const DisturbanceProfile<double>& dist)
+      : dyn_(quad), quad_(quad), dist_(dist) {}
+
+  void rhs(double t, const StateD& x, StateD& dx) noexcept override {
+    ++calls;
+    if (t >= segment_end_s)
+      t = std::nextafter(segment_end_s, -std::numeric_limits<double>::infinity());
+    const DisturbanceAccel<double> d = disturbance_accel(dist_, quad_, t);  // ERRATA E12
+    if (ctrl != nullptr) {
+      // Continuous inner loop: SMC + mixer at the current state, MPC references held.
+      (void)ctrl->inner(t, x, *traj, scratch_);
+      dx = dyn_.derivative(x, scratch_.omega_rad_s, d);
+    } else {
+      dx = dyn_.derivative(x, omega_hold, d);  // ZOH rotor speeds
+    }
+  }
+
+  Vec4<double> omega_hold = Vec4<double>::Zero();
+  ControllerD* ctrl = nullptr;  ///< set: continuous mode
+  const Trajectory<double>* traj = nullptr;
+  double segment_end_s = std::numeric_limits<double>::infinity();
+  long calls = 0;
+
+ private:
+  QuadDynamics<double> dyn_;
+  QuadParams<double> quad_;
+  const DisturbanceProfile<double>& dist_;
+  ControllerOutput<double> scratch_;
+};
+
+/// Worst of two statuses: the first non-ok one.
+Status worst(Status a, Status b) { return a != Status::kOk ? a : b; }
+
+std::string fmt_time(double t) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.6f", t);
+  return buf;
+}
+
+}  // namespace
+
+RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
+                   const DisturbanceProfile<double>& dist, const SimSettings& settings,
+                   TickObserver* observer) {
+  throw_if_invalid(settings.check());
+  ControllerD ctrl(cfg);  // validates cfg (throws ConfigError naming the field)
+  const double rate_hz = value_of(cfg.inner_rate_hz);
+  const long ratio = std::lround(value_of(cfg.inner_rate_hz) / value_of(cfg.outer_rate_hz));
+  const double duration_s =
+      settings.duration_s > 0.0 ? settings.duration_s : value_of(traj.default_duration_s());
+  const long ticks = static_cast<long>(std::floor(duration_s * rate_hz + 1e-6));
+  const bool continuous = settings.inner_mode == InnerMode::kContinuous;
+  const bool profile = settings.profile;
+  constexpr double kTimeEps = 1e-9;  // [s] a discontinuity this close to a tick is on it
+
+  // Every time where the right-hand side may jump, inside (0, duration].
+  std::vector<double> jumps;
+  for (int i = 0; i < traj.breakpoint_count(); ++i) jumps.push_back(value_of(traj.breakpoint(i)));
+  for (int i = 0; i < dist.discontinuity_count(); ++i) {
+    jumps.push_back(value_of(dist.discontinuity(i)));
+  }
+  jumps.erase(std::remove_if(jumps.begin(), jumps.end(),
+                             [&](double t) { return !(t > kTimeEps) || t > duration_s; }),
+              jumps.end());
+  std::sort(jumps.begin(), jumps.end());
+  std::size_t next_jump = 0;
+
+  PlantSystem plant(cfg.quad, dist);
+  if (continuous) {
+    plant.ctrl = &ctrl;
+    plant.traj = &traj;
+  }
+  auto integ = make_integrator(settings.integrator, plant);
+
+  RunResult res;
+  RunStats& st = res.stats;
+  TickRecord rec;
+  StateD x = settings.x0;
+  long qp_sum = 0;
+  const double b = value_of(cfg.quad.b_Ns2);
+  const Clock::time_point wall0 = Clock::now();
+  Clock::time_point tp;
+  res.ok = true;
+  try {
+    for (long k = 0; k < ticks; ++k) {
+      const double t = static_cast<double>(k) / rate_hz;  // from the tick counter
+      bool restart = false;
+      if (profile) tp = Clock::now();
+      Status status = Status::kOk;
+      if (!continuous) {
+        status = ctrl.step(t, x, traj, rec.ctrl);
+        plant.omega_hold = rec.ctrl.omega_rad_s;  // held until the next tick
+        restart = true;                           // the input jumps at every tick
+      } else {
+        if (k % ratio == 0) {
+          status = ctrl.outer_step(t, x, traj);  // MPC: new phi_r, theta_r from here on
+          restart = true;
+        }
+        status = worst(status, ctrl.inner(t, x, traj, rec.ctrl));
+      }
+      if (profile) st.controller_time_s += seconds_since(tp);
+      if (k % ratio == 0) {
+        ++st.mpc_steps;
+        qp_sum += rec.ctrl.qp_iterations;
+        st.qp_iterations_max = std::max(st.qp_iterations_max, rec.ctrl.qp_iterations);
+      }
+
+      // ERRATA E13: IAE sampled at the ticks, sum |e_k| * T.
+      traj.evaluate(t, rec.ref);
+      const double T = 1.0 / rate_hz;
+      using namespace state_index;
+      res.iae[0] += std::abs(x(kX) - rec.ref.pos_m(0)) * T;
+      res.iae[1] += std::abs(x(kY) - rec.ref.pos_m(1)) * T;
+      res.iae[2] += std::abs(x(kZ) - rec.ref.pos_m(2)) * T;
+      res.iae[3] += std::abs(x(kPhi) - rec.ctrl.phi_r) * T;
+      res.iae[4] += std::abs(x(kTheta) - rec.ctrl.theta_r) * T;
+      res.iae[5] += std::abs(x(kPsi) - rec.ref.yaw_rad) * T;
+
+      ++st.ticks;
+      if ((rec.ctrl.saturated_low | rec.ctrl.saturated_high) != 0) ++st.saturated_ticks;
+      if (status != Status::kOk) {
+        if (st.non_ok_ticks == 0) {
+          st.first_non_ok = status;
+          st.first_non_ok_t_s = t;
+        }
+        ++st.non_ok_ticks;
+      }
+      if (observer != nullptr) {
+        if (profile) tp = Clock::now();
+        rec.tick = k;
+        rec.t_s = t;
+        rec.x = x;
+        rec.status = status;
+        rec.rotor_thrust_N = b * rec.ctrl.omega_rad_s.cwiseProduct(rec.ctrl.omega_rad_s);
+        dist.evaluate(t, rec.dist_force_N, rec.dist_torque_Nm);
+        observer->on_tick(rec);
+        if (profile) st.observer_time_s += seconds_since(tp);
+      }
+
+      // Integrate to the next tick, stopping (and restarting) at every discontinuity.
+      if (profile) tp = Clock::now();
+      const double t_next = static_cast<double>(k + 1) / rate_hz;
+      while (next_jump < jumps.size() && jumps[next_jump] <= t + kTimeEps) {
+        restart = true;  // a jump exactly at this tick
+        ++next_jump;
+      }
+      if (restart) {
+        const double stop = (next_jump < jumps.size() && jumps[next_jump] < t_next - kTimeEps)
+                                ? jumps[next_jump]
+                                : t_next;
+        integ->reset(t, x, stop - t);
+      }
+      while (next_jump < jumps.size() && jumps[next_jump] < t_next - kTimeEps) {
+        const double tj = jumps[next_jump++];
+        plant.segment_end_s = tj;
+        integ->advance_to(tj, x);
+        const double stop = (next_jump < jumps.size() && jumps[next_jump] < t_next - kTimeEps)
+                                ? jumps[next_jump]
+                                : t_next;
+        integ->reset(tj, x, stop - tj);
+      }
+      plant.segment_end_s = t_next;
+      integ->advance_to(t_next, x);
+      if (profile) st.integrator_time_s += seconds_since(tp);
+      st.sim_time_s = t_next;
+
+      if (!all_finite(x)) {
+        res.ok = false;
+        res.error = "state became non-finite at t = " + fmt_time(t_next) + " s";
+        break;
+      }
+      const double r = x.head<3>().cwiseAbs().maxCoeff();
+      if (r > settings.divergence_limit_m) {
+        res.ok = false;
+        res.error = "state diverged at t = " + fmt_time(t_next) +
+                    " s: |position| = " + std::to_string(r) + " m > " +
+                    std::to_string(settings.divergence_limit_m) + " m";
+        break;
+      }
+    }
+  } catch (const IntegratorError& e) {
+    res.ok = false;
+    res.error = e.what();
+    st.sim_time_s = e.time_s();
+  }
+  st.wall_time_s = seconds_since(wall0);
+  st.integrator = integ->stats();
+  st.rhs_evals = plant.calls;
+  st.qp_iterations_mean = st.mpc_steps > 0 ? double(qp_sum) / double(st.mpc_steps) : 0.0;
+  st.rotor_saturation_fraction = st.ticks > 0 ? double(st.saturated_ticks) / double(st.ticks) : 0.0;
+  res.final_state = x;
+  if (observer != nullptr) observer->on_finish();
+  return res;
+}
+
+}  // namespace smcmpc::sim
