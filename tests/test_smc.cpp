@@ -738,9 +738,9 @@ TEST(SmcContinuous, PaperDisturbanceStaysWithinTheoryBound) {
     const Smc<double> smc(q, g, sampled ? SmcOptions<double>::sampled(T) : SmcOptions<double>{});
     SimSpec spec;
     spec.t0_s = 19.9;
-    spec.t_end_s = 28.0;
+    spec.t_end_s = 25.0;  // the peaks of Eqs. (65)-(66) come within 1.5 s of the onset
     spec.sampled = sampled;
-    spec.substeps = sampled ? 2 : 5;
+    spec.substeps = sampled ? 2 : 4;
     spec.disturbance = &dist;
     spec.x0(si::kZ) = 1.0;
     spec.ref.z = 1.0;
@@ -778,12 +778,18 @@ SimSpec combined_step(bool sampled) {
   SimSpec spec;
   spec.t_end_s = 6.0;
   spec.sampled = sampled;
-  spec.substeps = sampled ? 4 : 5;
+  spec.substeps = sampled ? 2 : 5;  // ZOH: the held-input plant is smooth within a tick
   spec.ref.phi = 0.2;
   spec.ref.theta = -0.2;
   spec.ref.psi = 0.3;
   spec.ref.z = 1.0;
   return spec;
+}
+
+/// The continuous-time law on the combined step, simulated once and shared by the tests below.
+const std::vector<Tick>& continuous_combined_step() {
+  static const std::vector<Tick> log = simulate(Smc<double>(quad(), gains()), combined_step(false));
+  return log;
 }
 
 TEST(SmcSampled, PaperLawAtOneKilohertzChatters) {
@@ -806,10 +812,9 @@ TEST(SmcSampled, PaperLawAtOneKilohertzChatters) {
 
 TEST(SmcSampled, SampledSettingRemovesChatterAndMatchesContinuousIae) {
   const double T = 1e-3;
-  const Smc<double> cont(quad(), gains());
   const Smc<double> fix(quad(), gains(), SmcOptions<double>::sampled(T));
   ASSERT_TRUE(fix.sampled_stable());
-  const auto log_c = simulate(cont, combined_step(false));
+  const auto& log_c = continuous_combined_step();
   const auto log_s = simulate(fix, combined_step(true));
   for (int a = 0; a < 3; ++a) {
     EXPECT_LT(alternation_share(log_s, 1.0, a), 0.01) << "axis " << a;
@@ -841,8 +846,7 @@ TEST(SmcSampled, SampledSettingRemovesChatterAndMatchesContinuousIae) {
 // each held to the stability claim of its own diagnostic).
 TEST(SmcSampled, AlternativesAreStableWhereTheDiagnosticSaysSo) {
   const double T = 1e-3;
-  const Smc<double> cont(quad(), gains());
-  const Vec4<double> ic = iae(simulate(cont, combined_step(false)), T);
+  const Vec4<double> ic = iae(continuous_combined_step(), T);
   struct Alt {
     const char* name;
     SignMode mode;
