@@ -263,6 +263,37 @@ TYPED_TEST(SmcTyped, MatchesTheFourLaws) {
   }
 }
 
+// The sampled setting: the paper's arctan, replaced by the ramp c s where that is smaller
+// (roll and pitch at 1 kHz); yaw and altitude untouched. Checks the in-layer fast path of step().
+TYPED_TEST(SmcTyped, SampledSettingIsTheSlopeLimitedArctan) {
+  using S = TypeParam;
+  const auto q = QuadParams<S>::paper();
+  const Smc<S> smc(q, SmcGains<S>::paper(), SmcOptions<S>::sampled(S(1e-3)));
+  const Smc<double> ref_law(quad(), gains());
+  const double tol = std::is_same<S, float>::value ? 1e-4 : 1e-10;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    State<double> x = State<double>::Zero();
+    const double scale = trial % 2 ? 0.02 : 0.3;  // inside and outside the layer
+    for (int i = 0; i < 12; ++i) x(i) = scale * u(rng);
+    SmcOutput<S> out;
+    SmcOutput<double> paper;
+    ASSERT_EQ(smc.step(x.cast<S>(), SmcReference<S>{}, out), Status::kOk);
+    ASSERT_EQ(ref_law.step(x, SmcReference<double>{}, paper), Status::kOk);
+    const double I[3] = {0.004, 0.004, 0.0084};
+    for (int a = 0; a < 3; ++a) {
+      const double s = paper.surface(a), c = value_of(smc.slope_limit()(a));
+      const double f = 2 / kPi * std::atan(10 * s);
+      const double sg = c > 0 ? (s < 0 ? -1 : 1) * std::min(std::abs(f), c * std::abs(s)) : f;
+      // Same law, only the switching term differs.
+      const double expect = paper.wrench(a) + I[a] * value_of(smc.k()(a)) * (f - sg);
+      EXPECT_NEAR(value_of(out.wrench(a)), expect, tol * (1 + std::abs(expect))) << a;
+    }
+    EXPECT_NEAR(value_of(out.wrench(3)), paper.wrench(3), tol * 10);
+  }
+}
+
 TYPED_TEST(SmcTyped, NonFiniteInputGivesStatusAndSafeFiniteOutput) {
   using S = TypeParam;
   const auto q = QuadParams<S>::paper();

@@ -454,6 +454,11 @@ class Smc {
                    ? Scalar(stability_.axes[i].mu_used)
                    : gains.mu;
       slope_limit_(i) = Scalar(stability_.axes[i].slope_limit);
+      // Strictly inside the layer the ramp is below the sign function (concavity); the margin
+      // keeps the boundary itself on the exact min() path.
+      layer_half_width_[i] = stability_.axes[i].slope_limit > 0.0
+                                 ? stability_.axes[i].layer_half_width * (1.0 - 1e-9)
+                                 : 0.0;
     }
     I1_ = (quad.Iyy_kgm2 - quad.Izz_kgm2) / quad.Ixx_kgm2;  // Eq. (21)
     I2_ = (quad.Izz_kgm2 - quad.Ixx_kgm2) / quad.Iyy_kgm2;  // Eq. (30)
@@ -484,8 +489,15 @@ class Smc {
                           x(kZd) - ref.z_dot);
     out.surface = ed + lambda_.cwiseProduct(out.error);  // Eqs. (20), (30), (31), (32)
     Vec4<Scalar> sw;                                     // k sgn(s), sgn from Eq. (35) or mode
-    for (int i = 0; i < 4; ++i)
-      sw(i) = k_(i) * detail::smooth_sign(mode, out.surface(i), mu_(i), slope_limit_(i));
+    for (int i = 0; i < 4; ++i) {
+      const Scalar& s = out.surface(i);
+      // ERRATA E9: inside the kSlopeLimit layer the ramp is the smaller one; skip the arctan.
+      if (std::abs(value_of(s)) < layer_half_width_[i]) {
+        sw(i) = k_(i) * slope_limit_(i) * s;
+      } else {
+        sw(i) = k_(i) * detail::smooth_sign(mode, s, mu_(i), slope_limit_(i));
+      }
+    }
     // Eq. (22)
     out.wrench(0) =
         quad_.Ixx_kgm2 * (-thetad * psid * I1_ + ref.phi_ddot - lambda_(0) * ed(0) - sw(0));
@@ -557,6 +569,7 @@ class Smc {
   std::string message_;
   Vec4<Scalar> k_, lambda_, mu_, slope_limit_;
   Scalar I1_, I2_, I3_, max_thrust_N_;
+  double layer_half_width_[4] = {0, 0, 0, 0};  ///< |s| below which the ramp applies (kSlopeLimit)
 };
 
 using SmcD = Smc<double>;
