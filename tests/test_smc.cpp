@@ -799,6 +799,18 @@ TEST(SmcContinuous, PaperDisturbanceStaysWithinTheoryBound) {
     }
     EXPECT_EQ(saturation_share(log, 0.0), 0.0);
     write_trace(sampled ? "dist_sampled" : "dist_cont", log);
+    if (!csv_dir().empty()) {
+      FILE* f = std::fopen((csv_dir() + "/dist_bounds.csv").c_str(), sampled ? "a" : "w");
+      if (!sampled) std::fprintf(f, "variant,axis,max_abs_e,bound\n");
+      for (int a = 0; a < 4; ++a) {
+        const auto& ax = smc.stability().axes[a];
+        const double s_bar =
+            ax.capped ? D[a] / ax.band_slope_1_s : guaranteed_band(ax.k, ax.mu_used, D[a]);
+        std::fprintf(f, "%s,%s,%g,%g\n", sampled ? "sampled" : "continuous", ax.axis, emax(a),
+                     s_bar / ax.lambda_1_s);
+      }
+      std::fclose(f);
+    }
   }
 }
 
