@@ -38,28 +38,126 @@ bool all_finite_fast(const Eigen::MatrixBase<Derived>& m) {
   }
 }
 
-/// One box QP of fixed size m: the Hessian, its Cholesky factor and the active-set iteration.
+/// In-place right-looking LDL' factorisation (square-root free Cholesky) of the leading k x k
+/// block of A (lower triangle read and written): A = L D L' with L unit lower (stored below the
+/// diagonal), D on the diagonal, dinv = 1 ./ D. False if a pivot is not > tiny (or not finite).
+/// No square roots: one division per pivot is the whole latency chain.
+template <typename S, int m>
+bool ldlt_lower(Eigen::Matrix<S, m, m>& A, Eigen::Matrix<S, m, 1>& dinv, int k,
+                const S& tiny) noexcept {
+  for (int c = 0; c < k; ++c) {
+    const S d = A(c, c);
+    if (!(d > tiny) || !is_finite(d)) return false;
+    const S r = S(1) / d;
+    dinv(c) = r;
+    for (int j = c + 1; j < k; ++j) {
+      const S ljc = A(j, c) * r;
+      for (int i = j; i < k; ++i) A(i, j) -= A(i, c) * ljc;
+    }
+    for (int i = c + 1; i < k; ++i) A(i, c) *= r;
+  }
+  return true;
+}
+
+/// Two independent LDL' factorisations of full size m, interleaved step by step so that the
+/// processor overlaps their (latency-bound) pivot chains.
+template <typename S, int m>
+void ldlt_lower_pair(Eigen::Matrix<S, m, m>& A0, Eigen::Matrix<S, m, 1>& d0, const S& tiny0,
+                     bool& ok0, Eigen::Matrix<S, m, m>& A1, Eigen::Matrix<S, m, 1>& d1,
+                     const S& tiny1, bool& ok1) noexcept {
+  ok0 = ok1 = true;
+  for (int c = 0; c < m; ++c) {
+    const S p0 = A0(c, c), p1 = A1(c, c);
+    if (!(p0 > tiny0)) ok0 = false;
+    if (!(p1 > tiny1)) ok1 = false;
+    const S r0 = ok0 ? S(1) / p0 : S(0), r1 = ok1 ? S(1) / p1 : S(0);
+    d0(c) = r0;
+    d1(c) = r1;
+    for (int j = c + 1; j < m; ++j) {
+      const S l0 = A0(j, c) * r0, l1 = A1(j, c) * r1;
+      for (int i = j; i < m; ++i) A0(i, j) -= A0(i, c) * l0, A1(i, j) -= A1(i, c) * l1;
+    }
+    for (int i = c + 1; i < m; ++i) A0(i, c) *= r0, A1(i, c) *= r1;
+  }
+  for (int c = 0; c < m; ++c) {
+    if (!is_finite(A0(c, c)) || !is_finite(d0(c))) ok0 = false;
+    if (!is_finite(A1(c, c)) || !is_finite(d1(c))) ok1 = false;
+  }
+}
+
+/// Solves L D L' z = b in place with the leading k x k block of an ldlt_lower factor.
+template <typename S, int m>
+void ldlt_solve(const Eigen::Matrix<S, m, m>& L, const Eigen::Matrix<S, m, 1>& dinv, int k,
+                Eigen::Matrix<S, m, 1>& b) noexcept {
+  for (int c = 0; c < k; ++c) {  // L y = b, column oriented
+    const S y = b(c);
+    for (int i = c + 1; i < k; ++i) b(i) -= L(i, c) * y;
+  }
+  for (int c = 0; c < k; ++c) b(c) *= dinv(c);  // D
+  for (int c = k - 1; c >= 0; --c) {            // L' z = y, row oriented (no reduction chain)
+    const S z = b(c);
+    for (int p = 0; p < c; ++p) b(p) -= L(c, p) * z;
+  }
+}
+
+/// y = A x + b for small fixed sizes, as column updates (Eigen would call its GEMV kernel).
+template <typename S, int m>
+void mat_vec_add(const Eigen::Matrix<S, m, m>& A, const Eigen::Matrix<S, m, 1>& x,
+                 const Eigen::Matrix<S, m, 1>& b, Eigen::Matrix<S, m, 1>& y) noexcept {
+  y = b;
+  for (int j = 0; j < m; ++j) y += A.col(j) * x(j);
+}
+
+/// One box QP of fixed size m: the Hessian, a Cholesky factor of it in a working-set order, the
+/// lazily cached inverse and the active-set iteration.
 template <typename S, int m>
 class BoxQpCore {
  public:
   using Vec = Eigen::Matrix<S, m, 1>;
   using Mat = Eigen::Matrix<S, m, m>;
+  using State = std::array<std::int8_t, m>;
   /// Per-variable state in the working set.
   enum : std::int8_t { kFree = 0, kLower = -1, kUpper = 1, kFixed = 2 };
 
-  /// The Hessian buffer; fill it (fully symmetric), then call factorize().
+  /// The Hessian buffer (symmetric); fill it, then call prepare() and factorize().
   Mat& hessian() noexcept { return H_; }
   const Mat& hessian() const noexcept { return H_; }
 
-  /// Cholesky factor H = R'R (upper R). kQpNotPositiveDefinite if a pivot is not clearly > 0.
-  Status factorize() noexcept {
-    inv_cached_.fill(false);
-    R_ = H_;
+  /// Orders the variables free-first by `state` (the expected working set: then the leading
+  /// block of the factor is the Cholesky factor of H_FF) and copies the permuted lower triangle.
+  void prepare(const State& state) noexcept {
+    int a = 0;
+    for (int i = 0; i < m; ++i) {
+      if (state[i] == kFree) perm_[a++] = i;
+    }
+    nprefix_ = a;
+    for (int i = 0; i < m; ++i) {
+      if (state[i] != kFree) perm_[a++] = i;
+    }
+    for (int i = 0; i < m; ++i) ffree_[perm_[i]] = i < nprefix_;
+    if (nprefix_ == m) {
+      L_ = H_;
+    } else {
+      for (int b = 0; b < m; ++b) {
+        for (int r = b; r < m; ++r) L_(r, b) = H_(perm_[r], perm_[b]);
+      }
+    }
     S dmax(0);
     for (int i = 0; i < m; ++i) dmax = std::max(dmax, abs_(H_(i, i)));
     h_scale_ = dmax;
-    const S tiny = S(m) * Eigen::NumTraits<S>::epsilon() * dmax;
-    status_ = chol_upper(R_, rinv_, m, tiny) ? Status::kOk : Status::kQpNotPositiveDefinite;
+    tiny_ = S(m) * Eigen::NumTraits<S>::epsilon() * dmax;
+    inv_cached_.fill(false);
+    hinv_full_ = false;
+    solves_ = 0;
+  }
+  Mat& factor() noexcept { return L_; }
+  Vec& factor_dinv() noexcept { return linv_; }
+  const S& pivot_tolerance() const noexcept { return tiny_; }
+  void set_status(Status s) noexcept { status_ = s; }
+
+  /// Factorises alone (see ldlt_lower_pair for two at once).
+  Status factorize() noexcept {
+    status_ = ldlt_lower<S, m>(L_, linv_, m, tiny_) ? Status::kOk : Status::kQpNotPositiveDefinite;
     return status_;
   }
 
@@ -68,13 +166,17 @@ class BoxQpCore {
   /// Solves with bounds already validated (l <= u, no NaN, l < +inf, u > -inf) and finite g.
   /// `state` holds the warm-start working set on entry (kLower/kUpper/other) and the final one
   /// on exit. x is written feasible. Returns the number of subspace solves in `iterations`.
-  Status solve(const Vec& g, const Vec& l, const Vec& u, Vec& x, std::array<std::int8_t, m>& state,
-               int max_iter, int& iterations, S& kkt) noexcept {
+  Status solve(const Vec& g, const Vec& l, const Vec& u, Vec& x, State& state, int max_iter,
+               int& iterations, S& kkt) noexcept {
     using std::abs;
     iterations = 0;
     const S eps = Eigen::NumTraits<S>::epsilon();
+    // H used again: cache its whole inverse (the fixed-H case of ERRATA E7).
+    if (++solves_ == 2) build_inverse();
     // Working set from the warm start: keep only the bounds that exist.
+    S gmax(0);
     for (int i = 0; i < m; ++i) {
+      gmax = std::max(gmax, abs_(g(i)));
       const bool lf = is_finite(l(i)), uf = is_finite(u(i));
       if (lf && uf && l(i) == u(i)) {
         state[i] = kFixed;
@@ -96,21 +198,22 @@ class BoxQpCore {
       if (first) {
         // Projection warm start: any feasible point is a valid start of the primal method.
         first = false;
-        for (int i = 0; i < m; ++i) {
-          if (state[i] != kFree) {
-            x(i) = xs_(i);
-          } else if (xs_(i) < l(i)) {
-            x(i) = l(i);
-            state[i] = kLower;
-          } else if (xs_(i) > u(i)) {
-            x(i) = u(i);
-            state[i] = kUpper;
-          } else {
-            x(i) = xs_(i);
-          }
-        }
         bool any_clamped = false;
-        for (int i = 0; i < m; ++i) any_clamped |= (state[i] != kFree && xs_(i) != x(i));
+        for (int i = 0; i < m; ++i) {
+          S v = xs_(i);
+          if (state[i] == kFree) {
+            if (v < l(i)) {
+              v = l(i);
+              state[i] = kLower;
+              any_clamped = true;
+            } else if (v > u(i)) {
+              v = u(i);
+              state[i] = kUpper;
+              any_clamped = true;
+            }
+          }
+          x(i) = v;
+        }
         if (any_clamped) continue;  // re-solve on the enlarged working set
       } else {
         // Ratio test along x* - x over the free variables.
@@ -119,12 +222,10 @@ class BoxQpCore {
         std::int8_t block_side = kFree;
         for (int i = 0; i < m; ++i) {
           if (state[i] != kFree) continue;
-          const S ftol_l = S(8) * eps * (S(1) + abs(l(i)));
-          const S ftol_u = S(8) * eps * (S(1) + abs(u(i)));
-          if (xs_(i) < l(i) - ftol_l) {
+          if (xs_(i) < l(i) - S(8) * eps * (S(1) + abs(l(i)))) {
             const S a = (l(i) - x(i)) / (xs_(i) - x(i));
             if (a < alpha) alpha = a, block = i, block_side = kLower;
-          } else if (xs_(i) > u(i) + ftol_u) {
+          } else if (xs_(i) > u(i) + S(8) * eps * (S(1) + abs(u(i)))) {
             const S a = (u(i) - x(i)) / (xs_(i) - x(i));
             if (a < alpha) alpha = a, block = i, block_side = kUpper;
           }
@@ -142,44 +243,25 @@ class BoxQpCore {
         x = xs_;
         clamp_free(l, u, state, x);
       }
-      // x is the minimiser on the working set: check the bound multipliers.
-      grad_.noalias() = H_ * x;
-      grad_ += g;
-      const S tol = mult_tol(g, x);
+      // x is the minimiser on the working set: check the bound multipliers (and, in the same
+      // pass, the KKT residual that is reported when this is the last iteration).
+      mat_vec_add<S, m>(H_, x, g, grad_);
       int worst = -1;
-      S worst_v = tol;
-      for (int i = 0; i < m; ++i) {
-        S v(0);
-        if (state[i] == kLower) {
-          v = -grad_(i);
-        } else if (state[i] == kUpper) {
-          v = grad_(i);
-        } else {
-          continue;
-        }
-        if (v > worst_v) worst_v = v, worst = i;
-      }
-      if (worst < 0) {
+      S worst_v(0), xmax(0);
+      kkt = kkt_pass(x, state, worst, worst_v, xmax);
+      // Tolerance on a multiplier's sign: a few ulps of the gradient's size.
+      const S tol = S(4 * m) * eps * (gmax + h_scale_ * xmax);
+      if (worst < 0 || !(worst_v > tol)) {
         st = Status::kOk;
         break;
       }
       state[worst] = kFree;  // release the most violated bound
     }
     if (st != Status::kOk) {
-      grad_.noalias() = H_ * x;
-      grad_ += g;
-    }
-    kkt = S(0);
-    for (int i = 0; i < m; ++i) {
-      S r(0);
-      if (state[i] == kFree) {
-        r = abs(grad_(i));
-      } else if (state[i] == kLower) {
-        r = std::max(S(0), S(-grad_(i)));
-      } else if (state[i] == kUpper) {
-        r = std::max(S(0), S(grad_(i)));
-      }
-      if (r > kkt) kkt = r;
+      mat_vec_add<S, m>(H_, x, g, grad_);
+      int worst = -1;
+      S worst_v(0), xmax(0);
+      kkt = kkt_pass(x, state, worst, worst_v, xmax);
     }
     return st;
   }
@@ -190,46 +272,25 @@ class BoxQpCore {
     return abs(v);
   }
 
-  /// In-place Cholesky of the leading k x k block of A (upper triangle read and written):
-  /// A = R'R, rinv = 1 ./ diag(R). False if a pivot is <= tiny.
-  static bool chol_upper(Mat& A, Vec& rinv, int k, const S& tiny) noexcept {
-    using std::sqrt;
-    for (int j = 0; j < k; ++j) {
-      for (int i = 0; i < j; ++i) {
-        S s = A(i, j);
-        for (int p = 0; p < i; ++p) s -= A(p, i) * A(p, j);
-        A(i, j) = s * rinv(i);
-      }
-      S d = A(j, j);
-      for (int p = 0; p < j; ++p) d -= A(p, j) * A(p, j);
-      if (!(d > tiny)) return false;
-      A(j, j) = sqrt(d);
-      rinv(j) = S(1) / A(j, j);
-    }
-    return true;
+  /// z = H^-1 b through the permuted factor: P' H P = L L'.
+  void full_solve(const Vec& b, Vec& z) noexcept {
+    for (int a = 0; a < m; ++a) tmp_(a) = b(perm_[a]);
+    ldlt_solve<S, m>(L_, linv_, m, tmp_);
+    for (int a = 0; a < m; ++a) z(perm_[a]) = tmp_(a);
   }
 
-  /// Solves R'R z = b in place for the leading k x k block.
-  static void chol_solve(const Mat& A, const Vec& rinv, int k, Vec& b) noexcept {
-    for (int j = 0; j < k; ++j) {
-      S s = b(j);
-      for (int p = 0; p < j; ++p) s -= A(p, j) * b(p);
-      b(j) = s * rinv(j);
-    }
-    for (int j = k - 1; j >= 0; --j) {
-      b(j) *= rinv(j);
-      const S bj = b(j);
-      for (int p = 0; p < j; ++p) b(p) -= A(p, j) * bj;
-    }
+  void build_inverse() noexcept {
+    for (int j = 0; j < m; ++j) inv_col(j);
+    hinv_full_ = true;
   }
 
   /// Column j of H^-1, from the stored factor; cached while H is unchanged.
   const S* inv_col(int j) noexcept {
     if (!inv_cached_[j]) {
-      tmp_.setZero();
-      tmp_(j) = S(1);
-      chol_solve(R_, rinv_, m, tmp_);
-      Hinv_.col(j) = tmp_;
+      e_.setZero();
+      e_(j) = S(1);
+      full_solve(e_, col_);
+      Hinv_.col(j) = col_;
       inv_cached_[j] = true;
     }
     return Hinv_.col(j).data();
@@ -238,8 +299,11 @@ class BoxQpCore {
   /// Unconstrained minimiser -H^-1 g (once per solve).
   void ensure_x0(const Vec& g) noexcept {
     if (x0_valid_) return;
-    x0_ = -g;
-    chol_solve(R_, rinv_, m, x0_);
+    if (hinv_full_) {
+      mat_vec_add<S, m>(Hinv_, -g, Vec::Zero(), x0_);
+    } else {
+      full_solve(-g, x0_);
+    }
     x0_valid_ = true;
   }
 
@@ -248,11 +312,14 @@ class BoxQpCore {
   }
 
   /// x* = argmin 0.5 x'Hx + g'x s.t. x_W = bound_W (W = variables not kFree).
-  void subspace_minimizer(const Vec& g, const Vec& l, const Vec& u,
-                          const std::array<std::int8_t, m>& state, Vec& xs) noexcept {
+  void subspace_minimizer(const Vec& g, const Vec& l, const Vec& u, const State& state,
+                          Vec& xs) noexcept {
     int nw = 0, nf = 0, uncached = 0;
+    bool prefix = true;  // free set equals the one the factor was ordered for
     for (int i = 0; i < m; ++i) {
-      if (state[i] == kFree) {
+      const bool fr = state[i] == kFree;
+      prefix &= (fr == ffree_[i]);
+      if (fr) {
         fidx_[nf++] = i;
       } else {
         widx_[nw++] = i;
@@ -264,15 +331,27 @@ class BoxQpCore {
       xs = x0_;
       return;
     }
-    // Cost estimates (multiply-adds) of the two exact formulas.
-    const int cost_free = nf * nf * nf / 6 + nf * nf + nf * nw;
-    const int cost_dual =
-        uncached * m * m + (x0_valid_ ? 0 : m * m) + nw * nw * nw / 6 + nw * nw + nw * m;
-    if (cost_free <= cost_dual) {
-      // Free block: H_FF x_F = -(g_F + H_FW b_W).
+    // Cost estimates (multiply-adds; triangular solves are latency-bound, weight 2).
+    const int cost_prefix = prefix ? 2 * nf * nf + nf * nw : 1 << 30;
+    const int cost_free = nf * nf * nf / 6 + 2 * nf * nf + nf * nw + nf * nf / 2;
+    const int cost_dual = uncached * 2 * m * m +
+                          (x0_valid_ ? 0 : (hinv_full_ ? m * m / 2 : 2 * m * m)) +
+                          nw * nw * nw / 6 + 2 * nw * nw + nw * m;
+    if (cost_prefix <= cost_free && cost_prefix <= cost_dual) {
+      // Leading block of the permuted factor = chol(H_FF): x_F = -H_FF^-1 (g_F + H_FW b_W).
+      for (int i = 0; i < m; ++i) {
+        e_(i) = state[i] == kFree ? S(0) : bound_of(l, u, state[i], i);
+      }
+      mat_vec_add<S, m>(H_, e_, g, col_);  // g + H b_W (b_W zero-padded)
+      for (int a = 0; a < nf; ++a) rhs_(a) = -col_(perm_[a]);
+      ldlt_solve<S, m>(L_, linv_, nf, rhs_);
+      for (int a = 0; a < nf; ++a) xs(perm_[a]) = rhs_(a);
+      for (int c = nf; c < m; ++c) xs(perm_[c]) = bound_of(l, u, state[perm_[c]], perm_[c]);
+    } else if (cost_free <= cost_dual) {
+      // Free block, factorised afresh: H_FF x_F = -(g_F + H_FW b_W).
       for (int b = 0; b < nf; ++b) {
         const int jb = fidx_[b];
-        for (int a = 0; a <= b; ++a) W_(a, b) = H_(fidx_[a], jb);
+        for (int a = b; a < nf; ++a) W_(a, b) = H_(fidx_[a], jb);
         S r = -g(jb);
         for (int c = 0; c < nw; ++c) {
           const int w = widx_[c];
@@ -280,10 +359,10 @@ class BoxQpCore {
         }
         rhs_(b) = r;
       }
-      if (!chol_upper(W_, winv_, nf, S(0))) {  // cannot happen for PD H; stay finite
+      if (!ldlt_lower<S, m>(W_, winv_, nf, S(0))) {  // cannot happen for PD H; stay finite
         for (int b = 0; b < nf; ++b) rhs_(b) = S(0), winv_(b) = S(0);
       }
-      chol_solve(W_, winv_, nf, rhs_);
+      ldlt_solve<S, m>(W_, winv_, nf, rhs_);
       for (int c = 0; c < nw; ++c) xs(widx_[c]) = bound_of(l, u, state[widx_[c]], widx_[c]);
       for (int b = 0; b < nf; ++b) xs(fidx_[b]) = rhs_(b);
     } else {
@@ -291,14 +370,14 @@ class BoxQpCore {
       ensure_x0(g);
       for (int b = 0; b < nw; ++b) {
         const S* col = inv_col(widx_[b]);
-        for (int a = 0; a <= b; ++a) W_(a, b) = col[widx_[a]];
+        for (int a = b; a < nw; ++a) W_(a, b) = col[widx_[a]];
         const int w = widx_[b];
         rhs_(b) = x0_(w) - bound_of(l, u, state[w], w);
       }
-      if (!chol_upper(W_, winv_, nw, S(0))) {
+      if (!ldlt_lower<S, m>(W_, winv_, nw, S(0))) {
         for (int b = 0; b < nw; ++b) rhs_(b) = S(0), winv_(b) = S(0);
       }
-      chol_solve(W_, winv_, nw, rhs_);
+      ldlt_solve<S, m>(W_, winv_, nw, rhs_);
       xs = x0_;
       for (int b = 0; b < nw; ++b) {
         const S* col = Hinv_.col(widx_[b]).data();
@@ -309,8 +388,7 @@ class BoxQpCore {
     }
   }
 
-  static void clamp_free(const Vec& l, const Vec& u, const std::array<std::int8_t, m>& state,
-                         Vec& x) noexcept {
+  static void clamp_free(const Vec& l, const Vec& u, const State& state, Vec& x) noexcept {
     for (int i = 0; i < m; ++i) {
       if (state[i] != kFree) continue;
       if (x(i) < l(i)) x(i) = l(i);
@@ -318,21 +396,34 @@ class BoxQpCore {
     }
   }
 
-  /// Multiplier tolerance: a few ulps of the gradient's size.
-  S mult_tol(const Vec& g, const Vec& x) const noexcept {
-    S gmax(0), xmax(0);
+  /// One pass over grad_: the KKT residual (|grad| on free variables, the wrong-sign part on
+  /// bound ones), the most violated bound multiplier and max |x|.
+  S kkt_pass(const Vec& x, const State& state, int& worst, S& worst_v, S& xmax) const noexcept {
+    S kkt(0);
     for (int i = 0; i < m; ++i) {
-      gmax = std::max(gmax, abs_(g(i)));
+      const S gi = grad_(i);
       xmax = std::max(xmax, abs_(x(i)));
+      S v(0);
+      if (state[i] == kFree) {
+        v = abs_(gi);
+      } else if (state[i] == kLower) {
+        v = -gi;
+      } else if (state[i] == kUpper) {
+        v = gi;
+      }
+      if (v > kkt) kkt = v;
+      if (state[i] != kFree && state[i] != kFixed && v > worst_v) worst_v = v, worst = i;
     }
-    return S(4 * m) * Eigen::NumTraits<S>::epsilon() * (gmax + h_scale_ * xmax);
+    return kkt;
   }
 
   Mat H_ = Mat::Identity();
-  Mat R_ = Mat::Identity();
-  Vec rinv_ = Vec::Ones();
+  Mat L_ = Mat::Identity();  // P' H P = L L', P from perm_
+  Vec linv_ = Vec::Ones();
   Mat Hinv_ = Mat::Zero();
   std::array<bool, m> inv_cached_{};
+  std::array<bool, m> ffree_{};  // free in the factor's order (the leading block)
+  std::array<int, m> perm_{};
   Mat W_ = Mat::Zero();  // reduced system factor
   Vec winv_ = Vec::Zero();
   Vec rhs_ = Vec::Zero();
@@ -340,9 +431,15 @@ class BoxQpCore {
   Vec xs_ = Vec::Zero();
   Vec grad_ = Vec::Zero();
   Vec tmp_ = Vec::Zero();
+  Vec e_ = Vec::Zero();
+  Vec col_ = Vec::Zero();
   std::array<int, m> fidx_{}, widx_{};
   S h_scale_ = S(1);
+  S tiny_ = S(0);
+  int nprefix_ = m;
+  int solves_ = 0;
   bool x0_valid_ = false;
+  bool hinv_full_ = false;
   Status status_ = Status::kInvalidArgument;
 };
 
@@ -353,7 +450,8 @@ class BoxQpCore {
 template <typename S, int n>
 class BoxQp {
   static_assert(n >= 1, "BoxQp needs n >= 1");
-  static constexpr int kHalf = (n % 2 == 0 && n >= 2) ? n / 2 : 1;
+  static constexpr bool kSplittable = n % 2 == 0 && n >= 2;
+  static constexpr int kHalf = kSplittable ? n / 2 : 1;
 
  public:
   using Vec = Eigen::Matrix<S, n, 1>;
@@ -378,41 +476,46 @@ class BoxQp {
   /// reuses the factorisation (ERRATA E7 case). kQpNotPositiveDefinite / kNonFiniteInput on a bad
   /// H (then solve() returns that status too). Keeps the warm-start active set.
   Status set_hessian(const Mat& H) noexcept {
-    if (!detail::all_finite_fast(H)) return hess_status_ = Status::kNonFiniteInput;
-    bool split = settings_.exploit_decoupling && n % 2 == 0 && n >= 2;
-    if (split) {
-      for (int j = 0; j < n && split; ++j) {
-        for (int i = (j + 1) % 2; i < n; i += 2) {
-          if (H(i, j) != S(0)) {
-            split = false;
-            break;
-          }
-        }
-      }
-    }
-    split_ = split;
-    if (split_) {
-      Status st = Status::kOk;
-      for (int p = 0; p < 2; ++p) {
-        auto& Hc = half_[p].hessian();
+    using std::abs;
+    bool checked = false;
+    if constexpr (kSplittable) {
+      if (settings_.exploit_decoupling) {
+        // One pass: H(even, odd) = 0 exactly? gather the two diagonal blocks; NaN/Inf check.
+        auto& H0 = half_[0].hessian();
+        auto& H1 = half_[1].hessian();
+        using Strided = Eigen::Map<const Eigen::Matrix<S, kHalf, 1>, 0, Eigen::InnerStride<2>>;
+        Eigen::Matrix<S, kHalf, 1> acc = Eigen::Matrix<S, kHalf, 1>::Zero();
+        bool off_zero = true;
         for (int b = 0; b < kHalf; ++b) {
-          for (int a = b; a < kHalf; ++a) {
-            Hc(a, b) = H(2 * a + p, 2 * b + p);
-            Hc(b, a) = Hc(a, b);
-          }
+          const Strided e0(H.col(2 * b).data()), o0(H.col(2 * b).data() + 1);
+          const Strided o1(H.col(2 * b + 1).data()), e1(H.col(2 * b + 1).data() + 1);
+          H0.col(b) = e0;
+          H1.col(b) = e1;
+          acc += e0 * S(0) + e1 * S(0);  // NaN unless all entries are finite
+          off_zero &= ((o0.array() == S(0)).all() & (o1.array() == S(0)).all());  // NaN fails
         }
-        const Status s = half_[p].factorize();
-        if (s != Status::kOk) st = s;
+        const bool fin = is_finite(acc.sum());
+        if (!fin) return hess_status_ = Status::kNonFiniteInput;
+        checked = off_zero;  // else the off-diagonal blocks still need the finiteness check
+        if (off_zero) {
+          split_ = true;
+          half_[0].prepare(hstate_of(0));
+          half_[1].prepare(hstate_of(1));
+          bool ok0 = false, ok1 = false;
+          detail::ldlt_lower_pair<S, kHalf>(
+              half_[0].factor(), half_[0].factor_dinv(), half_[0].pivot_tolerance(), ok0,
+              half_[1].factor(), half_[1].factor_dinv(), half_[1].pivot_tolerance(), ok1);
+          const Status st = ok0 && ok1 ? Status::kOk : Status::kQpNotPositiveDefinite;
+          half_[0].set_status(st);
+          half_[1].set_status(st);
+          return hess_status_ = st;
+        }
       }
-      return hess_status_ = st;
     }
-    auto& Hf = full_.hessian();
-    for (int b = 0; b < n; ++b) {
-      for (int a = b; a < n; ++a) {
-        Hf(a, b) = H(a, b);
-        Hf(b, a) = H(a, b);
-      }
-    }
+    if (!checked && !detail::all_finite_fast(H)) return hess_status_ = Status::kNonFiniteInput;
+    split_ = false;
+    full_.hessian() = H;
+    full_.prepare(state_);
     return hess_status_ = full_.factorize();
   }
 
@@ -443,7 +546,7 @@ class BoxQp {
       res.kkt_residual = inf;
       return res;
     }
-    if (split_) {
+    if (kSplittable && split_) {
       int it_total = 0;
       Status worst = Status::kOk;
       for (int p = 0; p < 2; ++p) {
@@ -515,6 +618,12 @@ class BoxQp {
       }
       U(i) = v;
     }
+  }
+
+  /// The warm-start working set of half p (variables p, p + 2, ...).
+  const std::array<std::int8_t, kHalf>& hstate_of(int p) noexcept {
+    for (int a = 0; a < kHalf; ++a) hstate_[a] = state_[2 * a + p];
+    return hstate_;
   }
 
   Settings settings_;
