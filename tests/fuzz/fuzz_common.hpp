@@ -38,7 +38,7 @@ inline double next_double(FuzzedDataProvider& in, double lo, double hi) {
 }
 
 template <typename Vec>
-void fill(FuzzedDataProvider& in, Vec& v, double lo, double hi) {
+void fill(FuzzedDataProvider& in, Vec&& v, double lo, double hi) {
   for (int i = 0; i < v.size(); ++i) v(i) = next_double(in, lo, hi);
 }
 
