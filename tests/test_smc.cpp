@@ -55,9 +55,10 @@ struct Tick {
 
 struct SimSpec {
   double t0_s = 0.0, t_end_s = 1.0;
-  double tick_s = 1e-3;  // logging period; the ZOH period when sampled
-  int substeps = 5;      // RK4 steps per tick
-  bool sampled = false;  // false: law inside the RHS (continuous); true: ZOH at tick_s
+  double tick_s = 1e-3;       // logging period; the ZOH period when sampled
+  int substeps = 5;           // RK4 steps per tick
+  bool sampled = false;       // false: law inside the RHS (continuous); true: ZOH at tick_s
+  int input_delay_ticks = 0;  // sampled only: 1 = the rotor speeds act one tick late
   State<double> x0 = State<double>::Zero();
   SmcReference<double> ref{};
   const DisturbanceProfile<double>* disturbance = nullptr;
@@ -74,6 +75,8 @@ std::vector<Tick> simulate(const Smc<double>& smc, const SimSpec& spec) {
   std::vector<Tick> log;
   log.reserve(std::size_t(n));
   State<double> x = spec.x0;
+  Vec4<double> previous_omega =
+      Vec4<double>::Constant(std::sqrt(quad.omega_sq_max() / 2));  // hover
   auto law = [&](const State<double>& s, MixerOutput<double>& m, SmcOutput<double>& o) {
     const Status st = smc.step(s, spec.ref, o);
     (void)mixer.mix(o.wrench, m);
@@ -103,11 +106,13 @@ std::vector<Tick> simulate(const Smc<double>& smc, const SimSpec& spec) {
     tk.d = disturbance_accel(dist, quad, t);
     tk.tilt_cos = std::cos(x(si::kPhi)) * std::cos(x(si::kTheta));
     log.push_back(tk);
+    const Vec4<double> applied = spec.input_delay_ticks > 0 ? previous_omega : m.omega_rad_s;
+    previous_omega = m.omega_rad_s;
     for (int j = 0; j < spec.substeps; ++j) {
       const double tj = t + j * h;
       if (spec.sampled) {
         auto f = [&](double tt, const State<double>& s) {
-          return plant.derivative(s, m.omega_rad_s, disturbance_accel(dist, quad, tt));
+          return plant.derivative(s, applied, disturbance_accel(dist, quad, tt));
         };
         const State<double> k1 = f(tj, x), k2 = f(tj + h / 2, x + h / 2 * k1),
                             k3 = f(tj + h / 2, x + h / 2 * k2), k4 = f(tj + h, x + h * k3);
@@ -927,6 +932,53 @@ TEST(SmcSampled, AlternativesAreStableWhereTheDiagnosticSaysSo) {
     }
   }
   if (f) std::fclose(f);
+}
+
+// One tick of input delay (ERRATA E9 extended): the dead-beat setting sits on the stability
+// boundary of the delayed loop and oscillates; sampled(T, 1) sizes the band for the delay.
+TEST(SmcSampled, OneTickDelayIsDiagnosedAndHandled) {
+  const double T = 1e-3;
+  auto deadbeat = SmcOptions<double>::sampled(T);
+  deadbeat.input_delay_ticks = 1;
+  EXPECT_THROW(Smc<double>(quad(), gains(), deadbeat), ConfigError);
+  deadbeat.allow_unstable_sampling = true;
+  const Smc<double> bad(quad(), gains(), deadbeat);
+  EXPECT_FALSE(bad.sampled_stable());
+  const Smc<double> good(quad(), gains(), SmcOptions<double>::sampled(T, 1));
+  ASSERT_TRUE(good.sampled_stable()) << good.stability_message();
+  // The delayed loop x = [e, e_dot, u_prev], built here independently.
+  auto radius = [&](double TT, double lam, double sigma) {
+    Eigen::Matrix3d M;
+    M << 1, TT, TT * TT / 2, 0, 1, TT, -lam * sigma, -(lam + sigma), 0;
+    return M.eigenvalues().cwiseAbs().maxCoeff();
+  };
+  for (const Smc<double>* smc : {&bad, &good}) {
+    for (const auto& a : smc->stability().axes) {
+      EXPECT_NEAR(a.spectral_radius, radius(T, a.lambda_1_s, a.band_slope_1_s), 1e-9) << a.axis;
+      EXPECT_EQ(a.stable, a.spectral_radius < 1.0) << a.axis;
+      // The reported limits sit on |z| = 1.
+      const double sig_max = 2 * a.k * a.mu_max_stable / kPi;
+      EXPECT_NEAR(radius(T, a.lambda_1_s, sig_max), 1.0, 1e-6) << a.axis;
+      EXPECT_NEAR(radius(1 / a.rate_min_stable_hz, a.lambda_1_s, a.band_slope_1_s), 1.0, 1e-6);
+    }
+  }
+  SimSpec spec = combined_step(true);
+  spec.input_delay_ticks = 1;
+  const auto log_bad = simulate(bad, spec);
+  const auto log_good = simulate(good, spec);
+  const double alt_bad = alternation_share(log_bad, 1.0),
+               alt_good = alternation_share(log_good, 1.0);
+  const double sat_good = saturation_share(log_good, 3.0);
+  const Vec4<double> ic = iae(continuous_combined_step(), T), ig = iae(log_good, T);
+  std::printf(
+      "[one-tick delay] dead-beat setting: alternation %.1f %%; sampled(T, 1): "
+      "alternation %.2f %%, saturation after 3 s %.2f %%, IAE ratio %.3f %.3f %.3f %.3f\n",
+      100 * alt_bad, 100 * alt_good, 100 * sat_good, ig(0) / ic(0), ig(1) / ic(1), ig(2) / ic(2),
+      ig(3) / ic(3));
+  EXPECT_GT(alt_bad, 0.2);  // period-6 cycle: two sign changes every six ticks
+  EXPECT_LT(alt_good, 0.01);
+  EXPECT_LT(sat_good, 0.02);
+  for (int a = 0; a < 4; ++a) EXPECT_NEAR(ig(a) / ic(a), 1.0, 0.15) << "axis " << a;
 }
 
 }  // namespace

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -119,6 +120,10 @@ struct SmcOptions {
   /// A sampled configuration the check finds unstable (it would chatter) makes the constructor
   /// throw ConfigError with the numbers, unless this is true (for studies that want the chatter).
   bool allow_unstable_sampling = false;
+  /// 0: the command acts during the tick it was computed in (zero-order hold, the simulator's
+  /// model). 1: it acts one tick later (a computation or transport delay). The check then uses
+  /// the delayed loop, which needs roughly T sigma < 1 instead of T (lambda + sigma) < 2.
+  int input_delay_ticks = 0;
   /// Eq. (29) guard: cos(phi) cos(theta) is floored at this value; below it step() returns
   /// Status::kTiltLimit and clamps F_z to [0, max_thrust_N]. cos(84.3 deg) = 0.1.
   Scalar min_tilt_cos = Scalar(0.1);
@@ -131,10 +136,14 @@ struct SmcOptions {
   /// The library's stable sampled-data setting at period T [s] (ERRATA E9): the paper's arctan
   /// with mu and k unchanged, its slope limited to (1/T - lambda)/k inside a thin layer around
   /// s = 0 (band_product = 1, BandSizing::kSlopeLimit). See docs/smc.md for the choice.
-  static SmcOptions sampled(const Scalar& period_s) {
+  /// With `input_delay_ticks` = 1 the target is band_product = 0.5 instead (|z| = 0.71 for the
+  /// delayed reaching mode z^2 - z + T sigma = 0, gain margin 2).
+  static SmcOptions sampled(const Scalar& period_s, int input_delay_ticks = 0) {
     SmcOptions o;
     o.period_s = period_s;
     o.size_band_from_period = true;
+    o.input_delay_ticks = input_delay_ticks;
+    if (input_delay_ticks > 0) o.band_product = Scalar(0.5);
     return o;
   }
 
@@ -167,6 +176,9 @@ struct SmcOptions {
       out.push_back({prefix + ".min_tilt_cos", value_of(min_tilt_cos), "must lie in (0, 1]"});
     }
     detail::check_nonnegative(out, prefix + ".max_thrust_N", max_thrust_N);
+    if (input_delay_ticks != 0 && input_delay_ticks != 1) {
+      out.push_back({prefix + ".input_delay_ticks", double(input_delay_ticks), "must be 0 or 1"});
+    }
     return out;
   }
 };
@@ -193,8 +205,9 @@ struct SmcAxisStability {
 
 /// Sampled-data stability of the whole inner loop.
 struct SmcStability {
-  bool sampled = false;  ///< options.period_s > 0
-  double period_s = 0;   ///< T [s]
+  bool sampled = false;       ///< options.period_s > 0
+  double period_s = 0;        ///< T [s]
+  int input_delay_ticks = 0;  ///< options.input_delay_ticks
   SignMode sign_mode = SignMode::kArctan;
   std::array<SmcAxisStability, 4> axes{};  ///< roll, pitch, yaw, altitude
   bool stable = true;                      ///< every axis stable
@@ -259,6 +272,24 @@ inline double zoh_spectral_radius(double T, double lambda, double sigma) {
   return std::sqrt(std::max(det, 0.0));
 }
 
+/// The same with one tick of input delay: x = [e, e_dot, u_prev], the command computed at tick k
+/// acts during tick k + 1.
+inline double zoh_delay_spectral_radius(double T, double lambda, double sigma) {
+  Eigen::Matrix3d M;
+  // clang-format off
+  M << 1.0,             T,                 T * T / 2.0,
+       0.0,             1.0,               T,
+       -lambda * sigma, -(lambda + sigma), 0.0;
+  // clang-format on
+  return M.eigenvalues().cwiseAbs().maxCoeff();
+}
+
+/// Spectral radius for `delay` ticks (0 or 1).
+inline double sampled_spectral_radius(int delay, double T, double lambda, double sigma) {
+  return delay > 0 ? zoh_delay_spectral_radius(T, lambda, sigma)
+                   : zoh_spectral_radius(T, lambda, sigma);
+}
+
 /// Formats a double compactly for diagnostic messages.
 inline std::string fmt(double v, int precision = 4) {
   std::ostringstream os;
@@ -280,6 +311,8 @@ SmcStability analyze_sampled_stability(const SmcGains<Scalar>& gains,
   r.sampled = T > 0.0;
   r.period_s = T;
   r.sign_mode = options.sign_mode;
+  r.input_delay_ticks = options.input_delay_ticks;
+  const int delay = options.input_delay_ticks;
   const double pi = EIGEN_PI;
   const double lam[4] = {value_of(gains.lambda_phi), value_of(gains.lambda_theta),
                          value_of(gains.lambda_psi), value_of(gains.lambda_z)};
@@ -326,19 +359,37 @@ SmcStability analyze_sampled_stability(const SmcGains<Scalar>& gains,
       }
     }
     a.rate_min_stable_hz = (lam[i] + a.band_slope_1_s) / 2.0;
+    if (delay > 0 && std::isfinite(a.band_slope_1_s)) {
+      // Largest stable period by bisection on the delayed loop (stricter than the ZOH bound).
+      double lo = 0.0, hi = 2.0 / (lam[i] + a.band_slope_1_s);
+      for (int it = 0; it < 100; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (detail::zoh_delay_spectral_radius(mid, lam[i], a.band_slope_1_s) < 1.0 ? lo : hi) = mid;
+      }
+      a.rate_min_stable_hz = 1.0 / lo;
+    }
     if (r.sampled) {
       a.mu_max_stable = pi * (2.0 / T - lam[i]) / (2.0 * k[i]);
+      if (delay > 0) {
+        double lo = 0.0, hi = 2.0 / T;  // band slope at the stability limit, by bisection
+        for (int it = 0; it < 100; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (detail::zoh_delay_spectral_radius(T, lam[i], mid) < 1.0 ? lo : hi) = mid;
+        }
+        a.mu_max_stable = pi * lo / (2.0 * k[i]);
+      }
       if (options.sign_mode == SignMode::kSign) {
         a.factor = -inf;  // the plain sign: a period-2 cycle of amplitude k T in s
         a.spectral_radius = inf;
         a.stable = false;
       } else {
         a.factor = 1.0 - T * (lam[i] + a.band_slope_1_s);  // ERRATA E9
-        a.spectral_radius = detail::zoh_spectral_radius(T, lam[i], a.band_slope_1_s);
-        a.stable = T * (lam[i] + a.band_slope_1_s) < 2.0;
+        a.spectral_radius = detail::sampled_spectral_radius(delay, T, lam[i], a.band_slope_1_s);
+        // Without delay Jury's test is exactly T (lambda + sigma) < 2; with delay, |z| < 1.
+        a.stable = delay > 0 ? a.spectral_radius < 1.0 : T * (lam[i] + a.band_slope_1_s) < 2.0;
       }
       if (!a.stable) r.stable = false;
-      if (a.factor < worst) {
+      if (a.factor < worst) {  // the largest T (lambda + sigma) is the worst, delay or not
         worst = a.factor;
         r.worst_axis = i;
       }
@@ -368,8 +419,9 @@ inline std::string describe(const SmcStability& st) {
          "). Use SmcOptions::sampled(T) for a sampled loop.";
     return m;
   }
-  m = "smc: sampled at T = " + fmt(st.period_s * 1e3) + " ms (" + fmt(1.0 / st.period_s) +
-      " Hz), sign = " + to_string(st.sign_mode) + ": ";
+  m = "smc: sampled at T = " + fmt(st.period_s * 1e3) + " ms (" + fmt(1.0 / st.period_s) + " Hz" +
+      (st.input_delay_ticks > 0 ? ", command applied one tick late" : "") +
+      "), sign = " + to_string(st.sign_mode) + ": ";
   if (st.sign_mode == SignMode::kSign) {
     m += "UNSTABLE: the plain sign under zero-order hold chatters at period 2 with amplitude k T "
          "in s on every axis (k T = " +
@@ -382,28 +434,41 @@ inline std::string describe(const SmcStability& st) {
     if (!a.stable) bad += std::string(bad.empty() ? "" : ", ") + a.axis;
     if (a.capped) capped += std::string(capped.empty() ? "" : ", ") + a.axis;
   }
+  const bool delayed = st.input_delay_ticks > 0;
+  const std::string need = delayed ? "spectral radius < 1 (delayed loop)" : "factor > -1";
   if (!st.stable) {
     m += "UNSTABLE inside the smoothing band on " + bad +
          ": one-step factor 1 - T (lambda + 2 k mu / pi) = " + fmt(w.factor) + " on " + w.axis +
          " (k = " + fmt(w.k, 6) + ", mu = " + fmt(w.mu_used) + ", lambda = " + fmt(w.lambda_1_s) +
-         ", spectral radius " + fmt(w.spectral_radius) +
-         "); stability needs factor > -1. Expect a period-2 limit cycle: the torque flips sign "
-         "every tick and rotors swing between 0 and maximum. At this rate mu must be <= " +
-         fmt(w.mu_max_stable) + "; at this mu the rate must be >= " + fmt(w.rate_min_stable_hz) +
-         " Hz (T <= " + fmt(1e3 / w.rate_min_stable_hz) +
-         " ms). Use SmcOptions::sampled(T), which keeps k and sizes the band from T (ERRATA E9).";
+         ", spectral radius " + fmt(w.spectral_radius) + "); stability needs " + need +
+         (delayed ? ". Expect a sustained oscillation of the torque (period about 6 ticks near "
+                    "the limit)"
+                  : ". Expect a period-2 limit cycle: the torque flips sign every tick and rotors "
+                    "swing between 0 and maximum") +
+         ". At this rate mu must be <= " + fmt(w.mu_max_stable) +
+         "; at this mu the rate must be >= " + fmt(w.rate_min_stable_hz) +
+         " Hz (T <= " + fmt(1e3 / w.rate_min_stable_hz) + " ms). Use SmcOptions::sampled(T" +
+         std::string(delayed ? ", 1" : "") +
+         "), which keeps k and sizes the band from T (ERRATA E9).";
     return m;
   }
   m += "stable inside the band on every axis; worst one-step factor " + fmt(w.factor) + " on " +
-       w.axis + " (spectral radius " + fmt(w.spectral_radius) +
-       ", needs factor > -1; mu <= " + fmt(w.mu_max_stable) + " at this rate).";
+       w.axis + " (spectral radius " + fmt(w.spectral_radius) + ", needs " + need +
+       "; mu <= " + fmt(w.mu_max_stable) + " at this rate).";
   if (!capped.empty()) {
-    m += " Band slope sized from T on " + capped + ": " + fmt(w.band_slope_1_s) +
-         " 1/s instead of " + fmt(w.paper_band_slope_1_s) + " 1/s, k unchanged";
-    if (w.slope_limit > 0.0) {
-      m += ", mu unchanged; the ramp acts for |s| < " + fmt(w.layer_half_width) + ".";
+    const SmcAxisStability* c = &w;
+    for (const auto& a : st.axes) {
+      if (a.capped) {
+        c = &a;
+        break;
+      }
+    }
+    m += " Band slope sized from T on " + capped + ": " + fmt(c->band_slope_1_s) +
+         " 1/s instead of " + fmt(c->paper_band_slope_1_s) + " 1/s on " + c->axis + ", k unchanged";
+    if (c->slope_limit > 0.0) {
+      m += ", mu unchanged; the ramp acts for |s| < " + fmt(c->layer_half_width) + ".";
     } else {
-      m += ", mu = " + fmt(w.mu_used) + " instead of " + fmt(w.mu_requested) + ".";
+      m += ", mu = " + fmt(c->mu_used) + " instead of " + fmt(c->mu_requested) + ".";
     }
   }
   return m;
