@@ -17,11 +17,13 @@
 ///   z^2 - (2 - T (lambda + sigma) - T^2 lambda sigma / 2) z + 1 - T (lambda + sigma)
 ///       + T^2 lambda sigma / 2,
 /// which is Schur stable exactly when T (lambda + sigma) < 2 (Jury; the other two conditions
-/// hold for all T, lambda, sigma > 0). The "one-step factor" 1 - T (lambda + sigma) is the
-/// reaching mode's multiplier; it must stay above -1. With the paper's k = 410.01, mu = 10 and
-/// T = 1 ms it is -1.62: a period-2 limit cycle. SmcOptions::sampled(T) keeps k (the behaviour
-/// outside the band, where the robustness argument of Eq. (25) lives) and caps each axis' band
-/// slope at sigma <= rho / T - lambda with rho = band_product = 1 (a dead-beat reaching mode).
+/// hold whenever T lambda sigma / 2 < lambda + sigma, i.e. for any practical T). The "one-step
+/// factor" 1 - T (lambda + sigma) is the reaching mode's multiplier; it must stay above -1. With
+/// the paper's k = 410.01, mu = 10 and T = 1 ms it is -1.62: a period-2 limit cycle.
+/// SmcOptions::sampled(T) keeps k and mu and limits the slope of the sign function to
+/// c = (rho / T - lambda) / k (rho = band_product = 1: a dead-beat reaching mode): the paper's
+/// arctan outside a thin layer around s = 0, a ramp inside it (BandSizing::kSlopeLimit).
+/// input_delay_ticks = 1 analyses the loop with one tick of input delay instead.
 #pragma once
 
 #include <Eigen/Core>
