@@ -1,0 +1,441 @@
+/// @file
+/// The integrated SMC-MPC controller of Fig. 2 (paper Sec. III) as one object: the outer MPC
+/// (Eqs. (41)-(62)) turns the path into roll and pitch references (Eqs. (63)-(64), ERRATA E10),
+/// the inner sliding-mode loop (Eqs. (20)-(35)) tracks them with yaw and altitude, and the mixer
+/// (Eqs. (36)-(37), ERRATA E8) turns the wrench into rotor speeds.
+///
+/// Timing: step() is called at inner_rate_hz. On ticks 0, r, 2r, ... (r = inner_rate_hz /
+/// outer_rate_hz, 10 by default) it first runs the outer step; its outputs (phi_r, theta_r and
+/// their rates) are held until the next one. Roll and pitch reference rates and accelerations
+/// are zero, as the paper says (or, optionally, the reference rate comes from the MPC's own plan).
+/// psi_r and z_r with their derivatives come from the trajectory at every inner tick.
+///
+/// For a simulator that evaluates the inner law continuously (ERRATA E9): call outer_step() at
+/// the outer rate and inner() inside the right-hand side; inner() is const and a pure function of
+/// (t, x, trajectory, held outer output).
+///
+/// No harness inside: no integrator, no files, no allocation and no throw in step(), outer_step()
+/// and inner(). The constructor validates the whole configuration; fields are named
+/// "controller.<member>.<field>".
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+#include "smcmpc/attitude_reference.hpp"
+#include "smcmpc/dynamics.hpp"
+#include "smcmpc/mixer.hpp"
+#include "smcmpc/mpc.hpp"
+#include "smcmpc/params.hpp"
+#include "smcmpc/smc.hpp"
+#include "smcmpc/status.hpp"
+#include "smcmpc/trajectory.hpp"
+#include "smcmpc/types.hpp"
+
+namespace smcmpc {
+
+/// Where the roll and pitch reference rates come from.
+enum class ReferenceRates : std::uint8_t {
+  kZero = 0,     ///< zero rates and accelerations (the paper, end of Sec. III-B)
+  kFromPlan = 1  ///< rate from the MPC's plan: (angle(u(k+1)) - angle(u(k))) / dt, with the
+                 ///< angle ramped at that rate between outer steps; accelerations zero
+};
+
+/// Short stable name, for logs.
+constexpr const char* to_string(ReferenceRates r) noexcept {
+  return r == ReferenceRates::kZero ? "zero" : "from_plan";
+}
+
+/// Everything the controller needs. Start from paper() or digital() and change fields.
+template <typename Scalar>
+struct ControllerConfig {
+  QuadParams<Scalar> quad = QuadParams<Scalar>::paper();
+  SmcGains<Scalar> smc = SmcGains<Scalar>::paper();
+  SmcOptions<Scalar> smc_options = SmcOptions<Scalar>::paper();
+  MpcSettings<Scalar> mpc = MpcSettings<Scalar>::paper();
+  MpcOptions<Scalar> mpc_options{};  ///< thrust model (fixed m g by default, ERRATA E7), QP, DARE
+  AttitudeMode attitude_mode = AttitudeMode::kExact;  ///< Eqs. (63)-(64) or ERRATA E10
+  ReferenceRates reference_rates = ReferenceRates::kZero;
+  Scalar inner_rate_hz = Scalar(1000);  ///< SMC + mixer rate [Hz] (step() call rate)
+  Scalar outer_rate_hz = Scalar(100);   ///< MPC rate [Hz]; inner / outer must be an integer
+  /// The MPC's model step mpc.dt_s must equal the outer period 1 / outer_rate_hz unless this is
+  /// set (a model step that differs from the hold time is a modelling choice, not a default).
+  bool allow_mpc_dt_mismatch = false;
+
+  /// The paper: continuous-style SMC (Eq. (35) with mu = 10, no sampled-data sizing), the
+  /// psi ~ 0 sign rule of Eqs. (63)-(64), zero roll/pitch reference rates.
+  static ControllerConfig paper() {
+    ControllerConfig c;
+    c.smc_options = SmcOptions<Scalar>::paper();
+    c.attitude_mode = AttitudeMode::kPaperSignRule;
+    return c;
+  }
+
+  /// A digital controller at inner_rate_hz: the SMC's stable sampled-data setting at
+  /// T = 1 / inner_rate_hz (ERRATA E9) and the exact attitude inversion (ERRATA E10).
+  static ControllerConfig digital() {
+    ControllerConfig c;
+    c.smc_options = SmcOptions<Scalar>::sampled(Scalar(1) / c.inner_rate_hz);
+    c.attitude_mode = AttitudeMode::kExact;
+    return c;
+  }
+
+  /// Inner ticks per outer step, rounded (valid only when check() is empty).
+  int rate_ratio() const {
+    return static_cast<int>(std::lround(value_of(inner_rate_hz) / value_of(outer_rate_hz)));
+  }
+
+  /// Checks of this struct's own fields and their consistency (not the members' own checks; the
+  /// Controller constructor runs all of them). Fields named `<prefix>.<field>`.
+  ConfigIssues check_wiring(const std::string& prefix = "controller") const {
+    ConfigIssues out;
+    detail::check_positive(out, prefix + ".inner_rate_hz", inner_rate_hz);
+    detail::check_positive(out, prefix + ".outer_rate_hz", outer_rate_hz);
+    if (attitude_mode != AttitudeMode::kExact && attitude_mode != AttitudeMode::kPaperSignRule) {
+      out.push_back({prefix + ".attitude_mode", double(attitude_mode), "unknown AttitudeMode"});
+    }
+    if (reference_rates != ReferenceRates::kZero && reference_rates != ReferenceRates::kFromPlan) {
+      out.push_back(
+          {prefix + ".reference_rates", double(reference_rates), "unknown ReferenceRates"});
+    }
+    if (!out.empty()) return out;
+    const double fi = value_of(inner_rate_hz), fo = value_of(outer_rate_hz);
+    const double ratio = fi / fo;
+    // Relative tolerance: a few ulps of Scalar (float configs), at least 1e-9.
+    const double tol = std::max(1e-9, 64.0 * ScalarTraits<Scalar>::epsilon());
+    const double r = std::round(ratio);
+    if (!(r >= 1.0) || std::abs(ratio - r) > tol * r || r > 1e6) {
+      out.push_back({prefix + ".outer_rate_hz", fo,
+                     "must divide " + prefix + ".inner_rate_hz = " + detail::fmt(fi, 10) +
+                         " into an integer number (>= 1) of inner ticks"});
+    }
+    const double T = value_of(smc_options.period_s);
+    if (T > 0.0 && std::abs(T * fi - 1.0) > tol) {
+      out.push_back({prefix + ".smc_options.period_s", T,
+                     "must equal 1 / " + prefix + ".inner_rate_hz = " + detail::fmt(1.0 / fi, 10) +
+                         " s (the SMC is sampled at the inner rate), or 0 for a continuous law"});
+    }
+    const double dt = value_of(mpc.dt_s);
+    if (!allow_mpc_dt_mismatch && std::isfinite(dt) && std::abs(dt * fo - 1.0) > tol) {
+      out.push_back({prefix + ".mpc.dt_s", dt,
+                     "must equal 1 / " + prefix + ".outer_rate_hz = " + detail::fmt(1.0 / fo, 10) +
+                         " s (or set " + prefix + ".allow_mpc_dt_mismatch)"});
+    }
+    return out;
+  }
+};
+
+/// What one inner tick produced, for the plant and for logging.
+template <typename Scalar>
+struct ControllerOutput {
+  Vec4<Scalar> omega_rad_s = Vec4<Scalar>::Zero();  ///< rotor speeds w_1..w_4 [rad/s], Eq. (37)
+  Vec2<Scalar> u_xy = Vec2<Scalar>::Zero();         ///< held MPC move [u_x, u_y], Eq. (62)
+  Scalar phi_r = Scalar(0), theta_r = Scalar(0);    ///< roll, pitch references [rad]
+  Scalar phi_r_dot = Scalar(0), theta_r_dot = Scalar(0);  ///< their rates [rad/s]
+  Scalar psi_r = Scalar(0), z_r = Scalar(0);              ///< yaw [rad], altitude [m] references
+  /// SMC command [tau_phi, tau_theta, tau_psi] [N m], F_z [N] (Eqs. (22), (27)-(29)).
+  Vec4<Scalar> wrench_cmd = Vec4<Scalar>::Zero();
+  /// Wrench the clipped rotor speeds produce (Eq. (17)).
+  Vec4<Scalar> wrench_achieved = Vec4<Scalar>::Zero();
+  Vec4<Scalar> surface = Vec4<Scalar>::Zero();  ///< s_phi, s_theta, s_psi, s_z
+  std::uint8_t saturated_low = 0;               ///< bit i: rotor i+1 clipped at 0
+  std::uint8_t saturated_high = 0;              ///< bit i: rotor i+1 clipped at w_max
+  bool outer_updated = false;                   ///< the MPC ran on this tick
+  int qp_iterations = 0;                        ///< of the MPC step on this tick (0 otherwise)
+  Status outer_status = Status::kOk;            ///< of the MPC step on this tick (kOk otherwise)
+  Status smc_status = Status::kOk;
+  Status mixer_status = Status::kOk;
+  Status status = Status::kOk;  ///< worst of mpc / smc / mixer this tick
+};
+
+namespace detail {
+/// Severity used to pick the "worst" status of a tick: data errors first, then QP/model
+/// problems, then guards that were active, then iteration caps.
+constexpr int severity(Status s) noexcept {
+  switch (s) {
+    case Status::kOk:
+      return 0;
+    case Status::kQpMaxIterations:
+      return 1;
+    case Status::kTiltLimit:
+      return 2;
+    case Status::kVirtualControlInfeasible:
+      return 3;
+    case Status::kTrajectoryNonFinite:
+      return 5;
+    case Status::kNonFiniteInput:
+      return 6;
+    default:
+      return 4;
+  }
+}
+constexpr Status worse(Status a, Status b) noexcept { return severity(b) > severity(a) ? b : a; }
+}  // namespace detail
+
+/// The outer loop's held output (between outer steps).
+template <typename Scalar>
+struct OuterHold {
+  Vec2<Scalar> u_xy = Vec2<Scalar>::Zero();
+  Scalar phi_r = Scalar(0), theta_r = Scalar(0);          ///< [rad]
+  Scalar phi_r_dot = Scalar(0), theta_r_dot = Scalar(0);  ///< [rad/s] (kFromPlan only)
+  Scalar t_s = Scalar(0);                                 ///< time of the outer step [s]
+  TrajectoryPoint<Scalar> traj_point{};  ///< the path at t_s (fallback for a NaN trajectory)
+  bool valid = false;                    ///< an outer step has run since reset()
+  Status status = Status::kOk;           ///< of that outer step
+  int qp_iterations = 0;
+};
+
+/// The cascade of Fig. 2.
+template <typename Scalar, int N = 10>
+class Controller {
+ public:
+  using MpcType = Mpc<Scalar, N>;
+
+  /// Validates the whole configuration (throws ConfigError listing every bad field, named
+  /// "controller.<member>.<field>"), then builds the SMC, the mixer and the MPC (Q_f from
+  /// Eq. (60), QP Hessian factorised).
+  explicit Controller(const ControllerConfig<Scalar>& config)
+      : config_(validated(config)),
+        smc_(config.quad, config.smc, config.smc_options),
+        mixer_(config.quad),
+        mpc_(config.quad, config.mpc, config.mpc_options),
+        ratio_(config.rate_ratio()) {
+    reset();
+  }
+
+  /// Every problem with `config`, as the constructor would report it. Allocates.
+  static ConfigIssues check(const ControllerConfig<Scalar>& config) {
+    const std::string p = "controller";
+    ConfigIssues issues = config.check_wiring(p);
+    auto add = [&issues](const ConfigIssues& more) {
+      issues.insert(issues.end(), more.begin(), more.end());
+    };
+    add(config.quad.check(p + ".quad"));
+    add(config.smc.check(p + ".smc"));
+    add(config.smc_options.check(p + ".smc_options"));
+    add(config.mpc.check(p + ".mpc"));
+    add(config.mpc_options.check(p + ".mpc_options"));
+    if (!issues.empty()) return issues;
+    // The members' own construction-time checks (the SMC's sampled-data check of ERRATA E9,
+    // the MPC's horizon and DARE), renamed into the controller's namespace.
+    try {
+      Smc<Scalar> probe(config.quad, config.smc, config.smc_options);
+      (void)probe;
+    } catch (const ConfigError& e) {
+      for (ConfigIssue i : e.issues()) {
+        i.field = p + "." + i.field;
+        issues.push_back(i);
+      }
+    }
+    add(MpcType::check(config.quad, config.mpc, config.mpc_options, p + "."));
+    return issues;
+  }
+
+  // ---------------------------------------------------------------- real-time interface
+
+  /// One inner tick (call at inner_rate_hz). On ticks 0, r, 2r, ... the outer MPC runs first.
+  /// NaN/Inf in t or x: nothing runs, `out` is the last safe command (rotor speeds and signals
+  /// of the last good tick; hover before the first) with status kNonFiniteInput, and a due outer
+  /// step runs on the next good tick.
+  Status step(const Scalar& t_s, const State<Scalar>& x, const Trajectory<Scalar>& traj,
+              ControllerOutput<Scalar>& out) noexcept {
+    const bool due = outer_pending_ || (tick_ % ratio_ == 0);
+    ++tick_;
+    if (!is_finite(t_s) || !all_finite(x)) {
+      outer_pending_ = due;
+      out = last_safe_;
+      out.outer_updated = false;
+      out.qp_iterations = 0;
+      out.outer_status = Status::kOk;
+      out.status = Status::kNonFiniteInput;
+      return out.status;
+    }
+    Status so = Status::kOk;
+    if (due) {
+      so = outer_step(t_s, x, traj);
+      outer_pending_ = false;
+    }
+    const Status si = inner(t_s, x, traj, out);
+    out.outer_updated = due;
+    out.qp_iterations = due ? hold_.qp_iterations : 0;
+    out.outer_status = so;
+    out.status = detail::worse(si, so);
+    if (all_finite(out.omega_rad_s)) last_safe_ = out;
+    return out.status;
+  }
+
+  /// The outer half: samples the reference window (ERRATA E11), runs the MPC (with the thrust
+  /// fed back only under ThrustModel::kScheduled), turns u(k) into (phi_r, theta_r) and holds
+  /// them. NaN/Inf state: kNonFiniteInput, hold unchanged.
+  Status outer_step(const Scalar& t_s, const State<Scalar>& x,
+                    const Trajectory<Scalar>& traj) noexcept {
+    using namespace state_index;
+    if (!is_finite(t_s) || !all_finite(x)) return Status::kNonFiniteInput;
+    Status st = Status::kOk;
+    if (config_.mpc_options.thrust_model == ThrustModel::kScheduled) {
+      // The latest achieved thrust: what the mixer would produce now with the held references.
+      ControllerOutput<Scalar> now;
+      (void)inner(t_s, x, traj, now);
+      st = detail::worse(st, mpc_.update_thrust(now.wrench_achieved(3)));
+    }
+    const typename MpcType::Xi xi = MpcType::xi_from_state(x);  // Eq. (43)
+    Status sr = mpc_.update_reference(traj, t_s);               // ERRATA E11
+    if (sr != Status::kOk && !mpc_.has_reference()) {
+      // No good window yet: hold the current position, zero velocity.
+      typename MpcType::ReferenceWindow w;
+      for (int i = 0; i <= N; ++i) w.col(i) << xi(0), Scalar(0), xi(2), Scalar(0);
+      (void)mpc_.set_reference(w);
+    }
+    st = detail::worse(st, sr);
+    Vec2<Scalar> u;
+    const Status sm = mpc_.step(xi, u);  // Eqs. (61)-(62)
+    st = detail::worse(st, sm);
+    AttitudeAngles<Scalar> ang;
+    const Status sa = attitude_reference(u, x(kPsi), config_.attitude_mode, ang);  // (63)-(64)
+    st = detail::worse(st, sa);
+    if (sa == Status::kNonFiniteInput) ang = AttitudeAngles<Scalar>{};
+    hold_.u_xy = u;
+    hold_.phi_r = ang.phi_rad;
+    hold_.theta_r = ang.theta_rad;
+    hold_.phi_r_dot = Scalar(0);
+    hold_.theta_r_dot = Scalar(0);
+    if (config_.reference_rates == ReferenceRates::kFromPlan) plan_rates(x(kPsi), ang);
+    hold_.t_s = t_s;
+    TrajectoryPoint<Scalar> p;
+    traj.evaluate(t_s, p);
+    if (point_finite(p)) hold_.traj_point = p;
+    hold_.valid = true;
+    hold_.status = st;
+    hold_.qp_iterations = mpc_.qp_iterations();
+    return st;
+  }
+
+  /// The inner half: SMC (Eqs. (20)-(35)) on the held roll/pitch references and the path's
+  /// yaw and altitude at t, then the mixer (Eqs. (36)-(37)). const: changes nothing, so it can
+  /// be evaluated inside an ODE right-hand side. A NaN trajectory falls back to the path point
+  /// held at the last outer step (kTrajectoryNonFinite); a NaN state gives the SMC's safe hover
+  /// wrench (kNonFiniteInput). Leaves outer_updated, qp_iterations and outer_status at
+  /// false / 0 / kOk.
+  Status inner(const Scalar& t_s, const State<Scalar>& x, const Trajectory<Scalar>& traj,
+               ControllerOutput<Scalar>& out) const noexcept {
+    Status st = Status::kOk;
+    TrajectoryPoint<Scalar> p;
+    traj.evaluate(t_s, p);
+    if (!is_finite(t_s) || !point_finite(p)) {
+      p = hold_.traj_point;
+      st = Status::kTrajectoryNonFinite;
+    }
+    SmcReference<Scalar> ref;
+    ref.phi = hold_.phi_r;
+    ref.theta = hold_.theta_r;
+    if (config_.reference_rates == ReferenceRates::kFromPlan && is_finite(t_s)) {
+      const Scalar tau = t_s - hold_.t_s;  // first-order hold between outer steps
+      ref.phi = hold_.phi_r + hold_.phi_r_dot * tau;
+      ref.theta = hold_.theta_r + hold_.theta_r_dot * tau;
+      ref.phi_dot = hold_.phi_r_dot;
+      ref.theta_dot = hold_.theta_r_dot;
+    }
+    ref.psi = p.yaw_rad;
+    ref.psi_dot = p.yaw_rate_rad_s;
+    ref.psi_ddot = p.yaw_acc_rad_s2;
+    ref.z = p.pos_m(2);
+    ref.z_dot = p.vel_m_s(2);
+    ref.z_ddot = p.acc_m_s2(2);
+    SmcOutput<Scalar> so;
+    out.smc_status = smc_.step(x, ref, so);  // Eqs. (20)-(35)
+    MixerOutput<Scalar> mo;
+    out.mixer_status = mixer_.mix(so.wrench, mo);  // Eqs. (36)-(37), ERRATA E8
+    out.omega_rad_s = mo.omega_rad_s;
+    out.u_xy = hold_.u_xy;
+    out.phi_r = ref.phi;
+    out.theta_r = ref.theta;
+    out.phi_r_dot = ref.phi_dot;
+    out.theta_r_dot = ref.theta_dot;
+    out.psi_r = ref.psi;
+    out.z_r = ref.z;
+    out.wrench_cmd = so.wrench;
+    out.wrench_achieved = mo.wrench_achieved;
+    out.surface = so.surface;
+    out.saturated_low = mo.saturated_low;
+    out.saturated_high = mo.saturated_high;
+    out.outer_updated = false;
+    out.qp_iterations = 0;
+    out.outer_status = Status::kOk;
+    st = detail::worse(st, out.smc_status);
+    st = detail::worse(st, out.mixer_status);
+    out.status = st;
+    return st;
+  }
+
+  /// Back to the state after construction: tick 0, level references, no warm start, hover as
+  /// the last safe command. The model (Q_f, H) is kept, also a rescheduled one.
+  void reset() noexcept {
+    tick_ = 0;
+    outer_pending_ = false;
+    hold_ = OuterHold<Scalar>{};
+    mpc_.reset();
+    last_safe_ = ControllerOutput<Scalar>{};
+    const Vec4<Scalar> hover(Scalar(0), Scalar(0), Scalar(0), config_.quad.hover_thrust_N());
+    MixerOutput<Scalar> mo;
+    (void)mixer_.mix(hover, mo);
+    last_safe_.omega_rad_s = mo.omega_rad_s;
+    last_safe_.wrench_cmd = hover;
+    last_safe_.wrench_achieved = mo.wrench_achieved;
+    last_safe_.saturated_low = mo.saturated_low;
+    last_safe_.saturated_high = mo.saturated_high;
+  }
+
+  // ---------------------------------------------------------------- inspection
+
+  const ControllerConfig<Scalar>& config() const noexcept { return config_; }
+  const OuterHold<Scalar>& hold() const noexcept { return hold_; }
+  const ControllerOutput<Scalar>& last_safe_output() const noexcept { return last_safe_; }
+  const MpcType& mpc() const noexcept { return mpc_; }
+  const Smc<Scalar>& smc() const noexcept { return smc_; }
+  const Mixer<Scalar>& mixer() const noexcept { return mixer_; }
+  /// Inner ticks per outer step.
+  int rate_ratio() const noexcept { return ratio_; }
+  /// Number of step() calls since reset().
+  std::int64_t tick() const noexcept { return tick_; }
+
+ private:
+  static const ControllerConfig<Scalar>& validated(const ControllerConfig<Scalar>& c) {
+    throw_if_invalid(check(c));
+    return c;
+  }
+
+  static bool point_finite(const TrajectoryPoint<Scalar>& p) noexcept {
+    return all_finite(p.pos_m) && all_finite(p.vel_m_s) && all_finite(p.acc_m_s2) &&
+           is_finite(p.yaw_rad) && is_finite(p.yaw_rate_rad_s) && is_finite(p.yaw_acc_rad_s2);
+  }
+
+  /// ReferenceRates::kFromPlan: the angle rates implied by the planned u(k+1) at the same yaw.
+  void plan_rates(const Scalar& psi, const AttitudeAngles<Scalar>& now) noexcept {
+    if (N < 2) return;
+    const Vec2<Scalar> u1 = mpc_.solution().template segment<2>(N >= 2 ? 2 : 0);
+    AttitudeAngles<Scalar> next;
+    if (attitude_reference(u1, psi, config_.attitude_mode, next) == Status::kNonFiniteInput) {
+      return;
+    }
+    const Scalar dt = config_.mpc.dt_s;
+    hold_.phi_r_dot = (next.phi_rad - now.phi_rad) / dt;
+    hold_.theta_r_dot = (next.theta_rad - now.theta_rad) / dt;
+  }
+
+  ControllerConfig<Scalar> config_;
+  Smc<Scalar> smc_;
+  Mixer<Scalar> mixer_;
+  MpcType mpc_;
+  int ratio_;
+  std::int64_t tick_ = 0;
+  bool outer_pending_ = false;
+  OuterHold<Scalar> hold_{};
+  ControllerOutput<Scalar> last_safe_{};
+};
+
+using ControllerD = Controller<double, 10>;
+
+}  // namespace smcmpc

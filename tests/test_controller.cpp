@@ -1,0 +1,525 @@
+// Tests for include/smcmpc/controller.hpp: the cascade of Fig. 2 (outer MPC, inner SMC, mixer).
+#include "smcmpc/controller.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "alloc_counter.hpp"
+#include "test_support.hpp"
+
+namespace smcmpc {
+template class Controller<double, 10>;
+template class Controller<float, 10>;
+template struct ControllerConfig<test::AD>;
+}  // namespace smcmpc
+
+namespace {
+
+using smcmpc::AttitudeMode;
+using smcmpc::Controller;
+using smcmpc::ControllerConfig;
+using smcmpc::ControllerOutput;
+using smcmpc::QuadDynamics;
+using smcmpc::State;
+using smcmpc::Status;
+using smcmpc::ThrustModel;
+using smcmpc::TrajectoryPoint;
+namespace si = smcmpc::state_index;
+
+/// A fixed point in space (a set-point "trajectory").
+template <typename S>
+class SetPoint final : public smcmpc::Trajectory<S> {
+ public:
+  SetPoint(S x, S y, S z, S yaw = S(0)) : x_(x), y_(y), z_(z), yaw_(yaw) {}
+  void evaluate(const S& t_s, TrajectoryPoint<S>& out) const noexcept override {
+    (void)t_s;
+    out = TrajectoryPoint<S>{};
+    out.pos_m << x_, y_, z_;
+    out.yaw_rad = yaw_;
+  }
+  S default_duration_s() const noexcept override { return S(5); }
+
+ private:
+  S x_, y_, z_, yaw_;
+};
+
+/// Fixed-step RK4 of the plant with the rotor speeds held over the step.
+template <typename S>
+State<S> rk4(const QuadDynamics<S>& plant, const State<S>& x, const smcmpc::Vec4<S>& omega, S h) {
+  const smcmpc::DisturbanceAccel<S> d = smcmpc::DisturbanceAccel<S>::Zero();
+  const State<S> k1 = plant.derivative(x, omega, d);
+  const State<S> k2 = plant.derivative(State<S>(x + h / 2 * k1), omega, d);
+  const State<S> k3 = plant.derivative(State<S>(x + h / 2 * k2), omega, d);
+  const State<S> k4 = plant.derivative(State<S>(x + h * k3), omega, d);
+  return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+}
+
+struct LoopStats {
+  double max_abs_u = 0;      // largest |u_x|, |u_y| applied
+  double max_u_norm_sq = 0;  // largest u_x^2 + u_y^2 (Eq. (40))
+  double max_omega = 0;      // largest rotor speed [rad/s]
+  double min_omega = 1e300;  // smallest rotor speed
+  double max_tilt = 0;       // largest |phi|, |theta| [rad]
+  int bad_status = 0;        // ticks with a data/model error status
+  int outer_steps = 0;
+  State<double> final_state;
+  double settle_time = -1;  // last time the position error exceeded 2 cm
+};
+
+/// Flies `ctrl` for `duration` s at 1 kHz with the rotor speeds held between ticks (a digital
+/// controller), RK4 with 4 sub-steps per tick.
+LoopStats fly_sampled(Controller<double>& ctrl, const smcmpc::Trajectory<double>& traj,
+                      State<double> x, double duration) {
+  QuadDynamics<double> plant(ctrl.config().quad);
+  LoopStats st;
+  const double T = 1.0 / smcmpc::value_of(ctrl.config().inner_rate_hz);
+  const int n = int(std::lround(duration / T));
+  ControllerOutput<double> out;
+  for (int k = 0; k < n; ++k) {
+    const double t = k * T;
+    const Status s = ctrl.step(t, x, traj, out);
+    if (s == Status::kNonFiniteInput || s == Status::kTrajectoryNonFinite ||
+        s == Status::kQpNotPositiveDefinite || s == Status::kQpInfeasibleBounds) {
+      ++st.bad_status;
+    }
+    st.outer_steps += out.outer_updated;
+    st.max_abs_u = std::max(st.max_abs_u, out.u_xy.cwiseAbs().maxCoeff());
+    st.max_u_norm_sq = std::max(st.max_u_norm_sq, out.u_xy.squaredNorm());
+    st.max_omega = std::max(st.max_omega, out.omega_rad_s.maxCoeff());
+    st.min_omega = std::min(st.min_omega, out.omega_rad_s.minCoeff());
+    for (int j = 0; j < 4; ++j) x = rk4(plant, x, out.omega_rad_s, T / 4);
+    st.max_tilt = std::max({st.max_tilt, std::abs(x(si::kPhi)), std::abs(x(si::kTheta))});
+    TrajectoryPoint<double> p;
+    traj.evaluate(t + T, p);
+    if ((x.head<3>() - p.pos_m).norm() > 0.02) st.settle_time = t + T;
+  }
+  st.final_state = x;
+  return st;
+}
+
+/// The paper's continuous inner loop (ERRATA E9): outer_step() every 10 ms, inner() evaluated
+/// inside every RK4 stage (fixed step h).
+LoopStats fly_continuous(Controller<double>& ctrl, const smcmpc::Trajectory<double>& traj,
+                         State<double> x, double duration, double h) {
+  QuadDynamics<double> plant(ctrl.config().quad);
+  LoopStats st;
+  const double To = 1.0 / smcmpc::value_of(ctrl.config().outer_rate_hz);
+  const int n_outer = int(std::lround(duration / To));
+  const int sub = int(std::lround(To / h));
+  const smcmpc::DisturbanceAccel<double> d = smcmpc::DisturbanceAccel<double>::Zero();
+  auto f = [&](double t, const State<double>& s) {
+    ControllerOutput<double> out;
+    (void)ctrl.inner(t, s, traj, out);
+    st.max_omega = std::max(st.max_omega, out.omega_rad_s.maxCoeff());
+    st.min_omega = std::min(st.min_omega, out.omega_rad_s.minCoeff());
+    return State<double>(plant.derivative(s, out.omega_rad_s, d));
+  };
+  for (int k = 0; k < n_outer; ++k) {
+    const double t0 = k * To;
+    const Status s = ctrl.outer_step(t0, x, traj);
+    if (s != Status::kOk && s != Status::kQpMaxIterations) ++st.bad_status;
+    ++st.outer_steps;
+    st.max_abs_u = std::max(st.max_abs_u, ctrl.hold().u_xy.cwiseAbs().maxCoeff());
+    st.max_u_norm_sq = std::max(st.max_u_norm_sq, ctrl.hold().u_xy.squaredNorm());
+    for (int j = 0; j < sub; ++j) {
+      const double t = t0 + j * h;
+      const State<double> k1 = f(t, x);
+      const State<double> k2 = f(t + h / 2, x + h / 2 * k1);
+      const State<double> k3 = f(t + h / 2, x + h / 2 * k2);
+      const State<double> k4 = f(t + h, x + h * k3);
+      x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    st.max_tilt = std::max({st.max_tilt, std::abs(x(si::kPhi)), std::abs(x(si::kTheta))});
+    TrajectoryPoint<double> p;
+    traj.evaluate(t0 + To, p);
+    if ((x.head<3>() - p.pos_m).norm() > 0.02) st.settle_time = t0 + To;
+  }
+  st.final_state = x;
+  return st;
+}
+
+State<double> at(double x, double y, double z) {
+  State<double> s = State<double>::Zero();
+  s(si::kX) = x;
+  s(si::kY) = y;
+  s(si::kZ) = z;
+  return s;
+}
+
+void expect_within_bounds(const LoopStats& st, const ControllerConfig<double>& cfg) {
+  const double w_max = cfg.quad.omega_max_rad_s();
+  EXPECT_EQ(st.bad_status, 0);
+  EXPECT_LE(st.max_abs_u, cfg.mpc.u_max + 1e-15);  // Eq. (62)
+  EXPECT_LT(st.max_u_norm_sq, 1.0);                // Eq. (40)
+  EXPECT_LE(st.max_omega, w_max * (1 + 1e-12));    // Eq. (37)
+  EXPECT_GE(st.min_omega, 0.0);
+}
+
+// ---------------------------------------------------------------- closed loop
+
+TEST(ControllerClosedLoop, HoverHolds) {
+  const auto cfg = ControllerConfig<double>::digital();
+  Controller<double> ctrl(cfg);
+  SetPoint<double> hover(0.3, -0.2, 1.0);
+  const LoopStats st = fly_sampled(ctrl, hover, at(0.3, -0.2, 1.0), 2.0);
+  expect_within_bounds(st, cfg);
+  EXPECT_EQ(st.outer_steps, 200);
+  EXPECT_LT((st.final_state.head<3>() - Eigen::Vector3d(0.3, -0.2, 1.0)).norm(), 1e-6);
+  EXPECT_LT(st.max_tilt, 1e-6);
+  EXPECT_EQ(st.settle_time, -1.0);
+}
+
+TEST(ControllerClosedLoop, StepInXSettlesWithinBounds) {
+  const auto cfg = ControllerConfig<double>::digital();
+  Controller<double> ctrl(cfg);
+  SetPoint<double> target(1.0, 0.0, 0.0);
+  const LoopStats st = fly_sampled(ctrl, target, at(0, 0, 0), 7.0);
+  expect_within_bounds(st, cfg);
+  EXPECT_NEAR(st.max_abs_u, 0.2, 1e-12) << "a 1 m step must saturate the box";
+  EXPECT_GT(st.settle_time, 0.5);
+  EXPECT_LT(st.settle_time, 5.0);
+  EXPECT_LT(std::abs(st.final_state(si::kX) - 1.0), 5e-3);
+  EXPECT_LT(std::abs(st.final_state(si::kY)), 5e-3);
+  EXPECT_LT(st.final_state.segment<3>(si::kVel).norm(), 1e-2);
+  std::printf("x step (digital, 1 kHz sampled): 2 cm settle %.3f s, max tilt %.3f rad\n",
+              st.settle_time, st.max_tilt);
+}
+
+TEST(ControllerClosedLoop, StepInYSettlesWithinBounds) {
+  const auto cfg = ControllerConfig<double>::digital();
+  Controller<double> ctrl(cfg);
+  SetPoint<double> target(0.0, 1.0, 0.0);
+  const LoopStats st = fly_sampled(ctrl, target, at(0, 0, 0), 7.0);
+  expect_within_bounds(st, cfg);
+  EXPECT_GT(st.settle_time, 0.5);
+  EXPECT_LT(st.settle_time, 5.0);
+  EXPECT_LT(std::abs(st.final_state(si::kY) - 1.0), 5e-3);
+  EXPECT_LT(std::abs(st.final_state(si::kX)), 5e-3);
+  EXPECT_LT(st.final_state.segment<3>(si::kVel).norm(), 1e-2);
+}
+
+// The paper's configuration with the inner law evaluated inside the integrator (ERRATA E9):
+// the same step settles, through outer_step() + inner().
+TEST(ControllerClosedLoop, PaperConfigContinuousInnerLoopSettles) {
+  const auto cfg = ControllerConfig<double>::paper();
+  Controller<double> ctrl(cfg);
+  SetPoint<double> target(1.0, 1.0, 0.5);
+  const LoopStats st = fly_continuous(ctrl, target, at(0, 0, 0), 7.0, 2.5e-4);
+  expect_within_bounds(st, cfg);
+  EXPECT_GT(st.settle_time, 0.5);
+  EXPECT_LT(st.settle_time, 5.5);
+  std::printf("x-y-z step (paper, continuous inner loop): 2 cm settle %.3f s\n", st.settle_time);
+  EXPECT_LT((st.final_state.head<3>() - Eigen::Vector3d(1, 1, 0.5)).norm(), 1e-2);
+}
+
+// With a yawed start (psi = 0.5 rad, the paper's initial attitude, ERRATA E14) the exact
+// inversion still flies straight to the target.
+TEST(ControllerClosedLoop, YawedStartExactInversion) {
+  const auto cfg = ControllerConfig<double>::digital();
+  Controller<double> ctrl(cfg);
+  SetPoint<double> target(1.0, 0.5, 0.0);
+  State<double> x0 = at(0, 0, 0);
+  x0(si::kPsi) = 0.5;
+  const LoopStats st = fly_sampled(ctrl, target, x0, 7.0);
+  expect_within_bounds(st, cfg);
+  EXPECT_LT((st.final_state.head<3>() - Eigen::Vector3d(1, 0.5, 0)).norm(), 1e-2);
+}
+
+// ---------------------------------------------------------------- timing and wiring
+
+TEST(ControllerTiming, OuterRunsEveryRatioTicksAndIsHeldBetween) {
+  auto cfg = ControllerConfig<double>::digital();
+  Controller<double> ctrl(cfg);
+  EXPECT_EQ(ctrl.rate_ratio(), 10);
+  SetPoint<double> target(1.0, -1.0, 0.0);
+  State<double> x = at(0, 0, 0);
+  ControllerOutput<double> out;
+  double phi_held = 0, theta_held = 0;
+  for (int k = 0; k < 35; ++k) {
+    x(si::kXd) = 0.01 * k;  // the state changes every tick
+    ASSERT_EQ(ctrl.step(k * 1e-3, x, target, out), Status::kOk);
+    EXPECT_EQ(out.outer_updated, k % 10 == 0) << "tick " << k;
+    if (out.outer_updated) {
+      phi_held = out.phi_r;
+      theta_held = out.theta_r;
+      EXPECT_GT(out.qp_iterations, 0);
+    } else {
+      EXPECT_EQ(out.phi_r, phi_held);
+      EXPECT_EQ(out.theta_r, theta_held);
+      EXPECT_EQ(out.qp_iterations, 0);
+    }
+    EXPECT_EQ(out.phi_r_dot, 0.0);  // the paper: zero reference rates
+    EXPECT_EQ(out.theta_r_dot, 0.0);
+  }
+  EXPECT_EQ(ctrl.tick(), 35);
+  // Other rates: 2 kHz inner, 200 Hz outer -> ratio 10 again; 1 kHz / 250 Hz -> 4.
+  cfg.inner_rate_hz = 2000;
+  cfg.outer_rate_hz = 250;
+  cfg.mpc.dt_s = 0.004;
+  cfg.smc_options = smcmpc::SmcOptions<double>::sampled(1.0 / 2000);
+  Controller<double> c2(cfg);
+  EXPECT_EQ(c2.rate_ratio(), 8);
+  for (int k = 0; k < 17; ++k) {
+    ASSERT_EQ(c2.step(k / 2000.0, x, target, out), Status::kOk);
+    EXPECT_EQ(out.outer_updated, k % 8 == 0);
+  }
+}
+
+TEST(ControllerTiming, InnerIsAPureFunctionOfTheHeldOutput) {
+  Controller<double> ctrl(ControllerConfig<double>::digital());
+  SetPoint<double> target(1.0, 0.5, 0.2, 0.1);
+  State<double> x = at(0.1, 0.2, 0.0);
+  x(si::kPhi) = 0.05;
+  x(si::kThetad) = -0.3;
+  ASSERT_EQ(ctrl.outer_step(0.0, x, target), Status::kOk);
+  const auto hold_before = ctrl.hold();
+  ControllerOutput<double> a, b, c;
+  ASSERT_EQ(ctrl.inner(0.003, x, target, a), Status::kOk);
+  ASSERT_EQ(ctrl.inner(0.001, at(0, 0, 0), target, c), Status::kOk);  // something else between
+  ASSERT_EQ(ctrl.inner(0.003, x, target, b), Status::kOk);
+  EXPECT_EQ(a.omega_rad_s, b.omega_rad_s);
+  EXPECT_EQ(a.wrench_cmd, b.wrench_cmd);
+  EXPECT_EQ(ctrl.tick(), 0);
+  EXPECT_EQ(ctrl.hold().phi_r, hold_before.phi_r);
+  EXPECT_EQ(ctrl.hold().theta_r, hold_before.theta_r);
+  EXPECT_EQ(a.phi_r, hold_before.phi_r);
+  EXPECT_EQ(a.psi_r, 0.1);
+  EXPECT_EQ(a.z_r, 0.2);
+  // step() gives the same as outer_step() + inner() on an outer tick.
+  Controller<double> other(ControllerConfig<double>::digital());
+  ControllerOutput<double> s;
+  ASSERT_EQ(other.step(0.0, x, target, s), Status::kOk);
+  ControllerOutput<double> i0;
+  ASSERT_EQ(ctrl.inner(0.0, x, target, i0), Status::kOk);
+  EXPECT_EQ(s.omega_rad_s, i0.omega_rad_s);
+  EXPECT_TRUE(s.outer_updated);
+}
+
+// The thrust feeds back to the MPC only with ThrustModel::kScheduled.
+TEST(ControllerWiring, ThrustFeedsBackOnlyWhenScheduled) {
+  for (ThrustModel tm : {ThrustModel::kFixed, ThrustModel::kScheduled}) {
+    auto cfg = ControllerConfig<double>::digital();
+    cfg.mpc_options.thrust_model = tm;
+    Controller<double> ctrl(cfg);
+    SetPoint<double> climb(0.5, 0.0, 2.0);  // climbing needs more than m g
+    const LoopStats st = fly_sampled(ctrl, climb, at(0, 0, 0), 1.0);
+    EXPECT_EQ(st.bad_status, 0);
+    if (tm == ThrustModel::kFixed) {
+      EXPECT_EQ(ctrl.mpc().rebuild_count(), 1);
+      EXPECT_DOUBLE_EQ(ctrl.mpc().model_thrust_N(), cfg.quad.hover_thrust_N());
+    } else {
+      EXPECT_GT(ctrl.mpc().rebuild_count(), 1);
+      EXPECT_GT(std::abs(ctrl.mpc().model_thrust_N() / cfg.quad.hover_thrust_N() - 1), 0.01);
+      EXPECT_GE(ctrl.mpc().model_thrust_N(), 0.5 * cfg.quad.hover_thrust_N());
+      EXPECT_LE(ctrl.mpc().model_thrust_N(), 1.5 * cfg.quad.hover_thrust_N());
+    }
+  }
+}
+
+TEST(ControllerWiring, ReferenceRatesFromPlanAreNonzeroAndRampTheAngle) {
+  auto cfg = ControllerConfig<double>::digital();
+  cfg.reference_rates = smcmpc::ReferenceRates::kFromPlan;
+  Controller<double> ctrl(cfg);
+  SetPoint<double> target(0.01, 0.0, 0.0);  // small step: bounds inactive, u moves each step
+  State<double> x = at(0, 0, 0);
+  x(si::kXd) = 0.01;
+  ControllerOutput<double> o0, o5;
+  ASSERT_EQ(ctrl.step(0.0, x, target, o0), Status::kOk);
+  ASSERT_NE(o0.theta_r_dot, 0.0);
+  for (int k = 1; k <= 5; ++k) ASSERT_EQ(ctrl.step(k * 1e-3, x, target, o5), Status::kOk);
+  EXPECT_NEAR(o5.theta_r, o0.theta_r + 5e-3 * o0.theta_r_dot, 1e-15);
+  EXPECT_EQ(o5.theta_r_dot, o0.theta_r_dot);
+  // A 1 m step stays within every bound. (With the paper's tuning it does not settle better
+  // than the paper's zero rates: the plan flips between the box corners, see docs/mpc.md.)
+  Controller<double> c2(cfg);
+  SetPoint<double> t2(1.0, -1.0, 0.0);
+  const LoopStats st = fly_sampled(c2, t2, at(0, 0, 0), 3.0);
+  expect_within_bounds(st, cfg);
+  EXPECT_LT((st.final_state.head<3>() - Eigen::Vector3d(1, -1, 0)).norm(), 0.5);
+}
+
+// ---------------------------------------------------------------- bad input
+
+TEST(ControllerBadInput, NanStateHoldsTheLastSafeCommand) {
+  Controller<double> ctrl(ControllerConfig<double>::digital());
+  SetPoint<double> target(1.0, 0.0, 0.5);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  State<double> bad = at(0, 0, 0);
+  bad(si::kTheta) = nan;
+  ControllerOutput<double> out;
+  // Before any good tick: hover.
+  EXPECT_EQ(ctrl.step(0.0, bad, target, out), Status::kNonFiniteInput);
+  const double w_hover =
+      std::sqrt(ctrl.config().quad.hover_thrust_N() / (4 * ctrl.config().quad.b_Ns2));
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(out.omega_rad_s(i), w_hover, 1e-9);
+  EXPECT_FALSE(out.outer_updated);
+  // The outer step that was due runs on the next good tick.
+  State<double> x = at(0, 0, 0);
+  x(si::kPhi) = 0.02;
+  ASSERT_EQ(ctrl.step(0.001, x, target, out), Status::kOk);
+  EXPECT_TRUE(out.outer_updated);
+  ControllerOutput<double> good = out;
+  for (int k = 2; k < 25; ++k) {
+    EXPECT_EQ(ctrl.step(k * 1e-3, bad, target, out), Status::kNonFiniteInput);
+    EXPECT_EQ(out.status, Status::kNonFiniteInput);
+    EXPECT_EQ(out.omega_rad_s, good.omega_rad_s) << "tick " << k;
+    EXPECT_EQ(out.phi_r, good.phi_r);
+    EXPECT_TRUE(smcmpc::all_finite(out.omega_rad_s));
+  }
+  // NaN time too.
+  EXPECT_EQ(ctrl.step(nan, x, target, out), Status::kNonFiniteInput);
+  EXPECT_EQ(out.omega_rad_s, good.omega_rad_s);
+  EXPECT_EQ(ctrl.outer_step(0.0, bad, target), Status::kNonFiniteInput);
+  // Recovers.
+  EXPECT_EQ(ctrl.step(0.030, x, target, out), Status::kOk);
+  EXPECT_TRUE(out.outer_updated);
+}
+
+class NanTrajectory final : public smcmpc::Trajectory<double> {
+ public:
+  void evaluate(const double&, TrajectoryPoint<double>& out) const noexcept override {
+    out = TrajectoryPoint<double>{};
+    out.pos_m(0) = std::numeric_limits<double>::quiet_NaN();
+  }
+  double default_duration_s() const noexcept override { return 1; }
+};
+
+TEST(ControllerBadInput, NanTrajectoryHoldsPositionAndReportsIt) {
+  Controller<double> ctrl(ControllerConfig<double>::digital());
+  NanTrajectory bad;
+  const State<double> x = at(0.5, -0.5, 1.0);
+  ControllerOutput<double> out;
+  EXPECT_EQ(ctrl.step(0.0, x, bad, out), Status::kTrajectoryNonFinite);
+  EXPECT_TRUE(smcmpc::all_finite(out.omega_rad_s));
+  EXPECT_NEAR(out.u_xy.norm(), 0.0, 1e-12);  // holds the current position
+  EXPECT_EQ(ctrl.mpc().reference()(0, 3), 0.5);
+}
+
+// ---------------------------------------------------------------- configuration
+
+bool has_field(const smcmpc::ConfigIssues& issues, const std::string& field) {
+  for (const auto& i : issues)
+    if (i.field == field) return true;
+  return false;
+}
+
+std::string expect_throw_naming(const ControllerConfig<double>& cfg, const std::string& field) {
+  try {
+    Controller<double> c(cfg);
+    ADD_FAILURE() << "expected ConfigError naming " << field;
+  } catch (const smcmpc::ConfigError& e) {
+    EXPECT_TRUE(has_field(e.issues(), field)) << e.what();
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ControllerConfig, PresetsBuildAndBadFieldsAreNamed) {
+  EXPECT_TRUE(Controller<double>::check(ControllerConfig<double>::paper()).empty());
+  EXPECT_TRUE(Controller<double>::check(ControllerConfig<double>::digital()).empty());
+  EXPECT_EQ(ControllerConfig<double>::paper().attitude_mode, AttitudeMode::kPaperSignRule);
+  EXPECT_EQ(ControllerConfig<double>::digital().attitude_mode, AttitudeMode::kExact);
+  EXPECT_DOUBLE_EQ(ControllerConfig<double>::digital().smc_options.period_s, 1e-3);
+  {
+    auto c = ControllerConfig<double>::digital();
+    c.mpc.R(0, 0) = 0;
+    expect_throw_naming(c, "controller.mpc.R");
+  }
+  {
+    auto c = ControllerConfig<double>::digital();
+    c.quad.mass_kg = std::numeric_limits<double>::quiet_NaN();
+    c.smc.lambda_z = -1;
+    const auto issues = Controller<double>::check(c);
+    EXPECT_TRUE(has_field(issues, "controller.quad.mass_kg"));
+    EXPECT_TRUE(has_field(issues, "controller.smc.lambda_z"));
+  }
+  {
+    auto c = ControllerConfig<double>::digital();
+    c.outer_rate_hz = 300;  // 1000 / 300 is not an integer
+    c.allow_mpc_dt_mismatch = true;
+    expect_throw_naming(c, "controller.outer_rate_hz");
+  }
+  {
+    auto c = ControllerConfig<double>::digital();
+    c.inner_rate_hz = 0;
+    expect_throw_naming(c, "controller.inner_rate_hz");
+  }
+  {
+    auto c = ControllerConfig<double>::digital();
+    c.inner_rate_hz = 500;  // the SMC is still sized for 1 ms
+    expect_throw_naming(c, "controller.smc_options.period_s");
+  }
+  {
+    auto c = ControllerConfig<double>::digital();
+    c.outer_rate_hz = 50;  // mpc.dt_s is still 10 ms
+    expect_throw_naming(c, "controller.mpc.dt_s");
+    c.allow_mpc_dt_mismatch = true;
+    EXPECT_TRUE(Controller<double>::check(c).empty());
+  }
+  {
+    // The paper's gains sampled at 1 kHz without the band sizing chatter (ERRATA E9): the SMC's
+    // own check, renamed into the controller's namespace.
+    auto c = ControllerConfig<double>::paper();
+    c.smc_options.period_s = 1e-3;
+    const std::string what = expect_throw_naming(c, "controller.smc_options.period_s");
+    EXPECT_NE(what.find("UNSTABLE"), std::string::npos) << what;
+  }
+  {
+    auto c = ControllerConfig<double>::digital();
+    c.mpc.horizon = 8;
+    expect_throw_naming(c, "controller.mpc.horizon");
+  }
+  {
+    auto c = ControllerConfig<double>::digital();
+    c.mpc_options.thrust_band_min = -1;
+    expect_throw_naming(c, "controller.mpc_options.thrust_band_min");
+  }
+}
+
+// ---------------------------------------------------------------- real time
+
+TEST(ControllerRealTime, StepDoesNotAllocate) {
+  auto cfg = ControllerConfig<double>::digital();
+  cfg.mpc_options.thrust_model = ThrustModel::kScheduled;  // the heaviest path (rebuilds)
+  cfg.mpc_options.reschedule_rel_tol = 0.0;
+  Controller<double> ctrl(cfg);
+  SetPoint<double> target(1.0, -1.0, 1.0);
+  State<double> x = at(0, 0, 0);
+  ControllerOutput<double> out;
+  Status s = Status::kInvalidArgument;
+  int outer = 0;
+  for (int k = 0; k < 25; ++k) {
+    x(si::kZd) = 0.01 * k;
+    EXPECT_NO_ALLOCATION(s = ctrl.step(k * 1e-3, x, target, out));
+    EXPECT_EQ(s, Status::kOk);
+    outer += out.outer_updated;
+  }
+  EXPECT_EQ(outer, 3);
+  State<double> bad = x;
+  bad(0) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NO_ALLOCATION(s = ctrl.step(0.03, bad, target, out));
+  EXPECT_EQ(s, Status::kNonFiniteInput);
+  EXPECT_NO_ALLOCATION(s = ctrl.inner(0.03, x, target, out));
+}
+
+// float: the same cascade in single precision hovers and steps.
+TEST(ControllerFloat, FloatControllerFliesAStep) {
+  auto cfg = ControllerConfig<float>::digital();
+  Controller<float> ctrl(cfg);
+  QuadDynamics<float> plant(cfg.quad);
+  SetPoint<float> target(1.0f, 0.0f, 0.0f);
+  State<float> x = State<float>::Zero();
+  ControllerOutput<float> out;
+  for (int k = 0; k < 5000; ++k) {
+    const Status s = ctrl.step(k * 1e-3f, x, target, out);
+    ASSERT_TRUE(s == Status::kOk || s == Status::kQpMaxIterations) << smcmpc::to_string(s);
+    for (int j = 0; j < 4; ++j) x = rk4<float>(plant, x, out.omega_rad_s, 2.5e-4f);
+  }
+  EXPECT_NEAR(x(si::kX), 1.0f, 1e-2f);
+  EXPECT_NEAR(x(si::kY), 0.0f, 1e-2f);
+}
+
+}  // namespace
