@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
       "smcmpc-fly"};
   std::string case_name = "helix", preset_name = "digital", inner_name, integrator_name;
   std::optional<double> inner_rate, outer_rate, duration, jr, rtol, atol, rk4_step;
-  bool no_disturbance = false, quiet = false;
+  bool no_disturbance = false, quiet = false, restart_each = false;
   std::string out_dir;
   int log_every = 1;
   app.add_option("--case", case_name,
@@ -100,7 +100,8 @@ int main(int argc, char** argv) {
   app.add_option("--inner-rate", inner_rate, "inner (SMC) rate [Hz], default 1000")
       ->check(CLI::PositiveNumber);
   app.add_option("--outer-rate", outer_rate,
-                 "outer (MPC) rate [Hz], default 100; inner/outer must be an integer")
+                 "outer (MPC) rate [Hz], default 100; inner/outer must be an integer. The MPC's "
+                 "model step Delta t follows (1 / rate)")
       ->check(CLI::PositiveNumber);
   app.add_option("--duration", duration, "flight time [s], default the case's (60 / 80)")
       ->check(CLI::PositiveNumber);
@@ -118,6 +119,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"cvode-adams", "cvode-bdf", "rk4"}));
   app.add_option("--rk4-step", rk4_step, "RK4 step bound [s], default 1e-4")
       ->check(CLI::PositiveNumber);
+  app.add_flag("--restart-at-input-jumps", restart_each,
+               "CVodeReInit at every tick (sampled) or outer step (continuous), not only at the "
+               "trajectory's breakpoints and the disturbance onset");
   app.add_option("--out", out_dir,
                  "folder for <case>.csv and <case>.json (created if missing); without it nothing "
                  "is written");
@@ -143,11 +147,14 @@ int main(int argc, char** argv) {
 
   std::unique_ptr<Trajectory<double>> traj;
   std::unique_ptr<DisturbanceProfile<double>> dist;
-  Setup setup = make_setup(preset);
+  FlightSetup setup = make_setup(preset);
   SimSettings settings;
   try {
     if (inner_rate) set_inner_rate(setup.cfg, *inner_rate);
-    if (outer_rate) setup.cfg.outer_rate_hz = *outer_rate;
+    if (outer_rate) {
+      setup.cfg.outer_rate_hz = *outer_rate;
+      setup.cfg.mpc.dt_s = 1.0 / *outer_rate;  // the MPC's model step is its sample time
+    }
     const double ratio = setup.cfg.inner_rate_hz / setup.cfg.outer_rate_hz;
     if (!(ratio >= 1.0) || std::abs(ratio - std::round(ratio)) > 1e-9) {
       return usage_error("--inner-rate / --outer-rate must be a whole number >= 1, got " +
@@ -163,6 +170,7 @@ int main(int argc, char** argv) {
     if (integrator_name == "cvode-bdf") settings.integrator.kind = IntegratorKind::kCvodeBdf;
     if (integrator_name == "rk4") settings.integrator.kind = IntegratorKind::kRk4;
     settings.inner_mode = setup.inner_mode;
+    settings.restart_on_input_jumps = restart_each;
     settings.duration_s = duration ? *duration : info_case.duration_s;
     settings.profile = true;
     throw_if_invalid(settings.check());
@@ -218,6 +226,7 @@ int main(int argc, char** argv) {
   info.disturbance = !no_disturbance;
   info.Jr_kgm2 = setup.cfg.quad.Jr_kgm2;
   info.integrator = settings.integrator;
+  info.restart_on_input_jumps = restart_each;
   info.paper_iae = info_case.paper_iae;
   info.paper_table = info_case.table;
   info.u_min = setup.cfg.mpc.u_min;

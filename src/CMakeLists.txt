@@ -8,14 +8,10 @@ set(SMCMPC_SIM_SOURCES
   sim/integrator.cpp
   sim/cvode_integrator.cpp
   sim/csv_writer.cpp)
-# The scheduler needs the controller (include/smcmpc/controller.hpp). Until it is wired in, it is
-# opt-in, so that a controller still being written cannot break every test target.
-option(SMCMPC_SIM_SCHEDULER "Build the scheduler part of smcmpc::sim (needs controller.hpp)" OFF)
-if(SMCMPC_SIM_SCHEDULER AND EXISTS "${PROJECT_SOURCE_DIR}/include/smcmpc/controller.hpp")
-  list(APPEND SMCMPC_SIM_SOURCES sim/simulator.cpp sim/cases.cpp sim/output.cpp)
-  set(SMCMPC_SIM_HAS_SIMULATOR ON PARENT_SCOPE)
-  set(SMCMPC_SIM_HAS_SIMULATOR ON)
-endif()
+# The multirate scheduler on top of the controller (include/smcmpc/controller.hpp).
+list(APPEND SMCMPC_SIM_SOURCES sim/simulator.cpp sim/cases.cpp sim/output.cpp)
+set(SMCMPC_SIM_HAS_SIMULATOR ON PARENT_SCOPE)
+set(SMCMPC_SIM_HAS_SIMULATOR ON)
 
 add_library(smcmpc_sim STATIC ${SMCMPC_SIM_SOURCES})
 add_library(smcmpc::sim ALIAS smcmpc_sim)

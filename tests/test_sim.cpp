@@ -11,6 +11,11 @@
 
 #include "alloc_counter.hpp"
 #include "sim/csv_writer.hpp"
+#ifdef SMCMPC_SIM_HAS_SIMULATOR
+#include "sim/cases.hpp"
+#include "sim/output.hpp"
+#include "sim/simulator.hpp"
+#endif
 #include "sim/integrator.hpp"
 #include "smcmpc/disturbance.hpp"
 #include "smcmpc/dynamics.hpp"
@@ -315,5 +320,181 @@ TEST(SimCsv, UnwritablePathThrowsWithPath) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent_dir_smcmpc/x.csv"), std::string::npos);
   }
 }
+
+#ifdef SMCMPC_SIM_HAS_SIMULATOR
+
+/// A disturbance that turns to NaN after t_bad (to make the integrator fail mid-run).
+class PoisonedDisturbance final : public DisturbanceProfile<double> {
+ public:
+  explicit PoisonedDisturbance(double t_bad) : t_bad_(t_bad) {}
+  void evaluate(const double& t, Vec3<double>& f, Vec3<double>& tau) const noexcept override {
+    f.setZero();
+    tau.setZero();
+    if (t > t_bad_) f(0) = std::numeric_limits<double>::quiet_NaN();
+  }
+
+ private:
+  double t_bad_;
+};
+
+/// Collects tick times and counts.
+class TickTimes final : public TickObserver {
+ public:
+  void on_tick(const TickRecord& r) override {
+    ticks.push_back(r.tick);
+    times.push_back(r.t_s);
+    if (r.ctrl.outer_updated) ++outer;
+  }
+  void on_finish() override { ++finished; }
+  std::vector<long> ticks;
+  std::vector<double> times;
+  int outer = 0, finished = 0;
+};
+
+TEST(SimRun, TimeComesFromTheTickCounter) {
+  for (Preset p : {Preset::kDigital, Preset::kPaper}) {
+    const FlightSetup setup = make_setup(p);
+    const HelixTrajectory<double> traj;
+    const NoDisturbance<double> dist;
+    SimSettings s;
+    s.inner_mode = setup.inner_mode;
+    s.duration_s = 0.25;
+    TickTimes obs;
+    const RunResult r = simulate(setup.cfg, traj, dist, s, &obs);
+    ASSERT_TRUE(r.ok) << r.error;
+    ASSERT_EQ(obs.times.size(), 250u);
+    for (std::size_t k = 0; k < obs.times.size(); ++k) {
+      EXPECT_EQ(obs.ticks[k], static_cast<long>(k));
+      EXPECT_EQ(obs.times[k], static_cast<double>(k) / 1000.0);  // exact, not summed
+    }
+    EXPECT_EQ(obs.outer, 25) << to_string(p);  // ticks 0, 10, 20, ...
+    EXPECT_EQ(r.stats.mpc_steps, 25);
+    EXPECT_EQ(obs.finished, 1);
+    EXPECT_DOUBLE_EQ(r.stats.sim_time_s, 0.25);
+  }
+}
+
+TEST(SimRun, RestartsExactlyAtBreakpointsAndOnset) {
+  // Case II's first breakpoint (4 pi s) lies between two ticks; a disturbance onset between
+  // ticks too. Each gives one restart on top of the start.
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  const WaypointTrajectory<double> traj;
+  const ConstantDisturbance<double> gust(Vec3<double>(0.05, 0, 0), Vec3<double>::Zero(), 12.4005);
+  SimSettings s;
+  s.duration_s = 12.7;
+  s.x0.head<3>() << 0.5, 0.0, 1.0;  // start on the path: a calm flight
+  const RunResult r = simulate(setup.cfg, traj, gust, s);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.stats.integrator.restarts, 3);
+  s.restart_on_input_jumps = true;  // and every tick when asked
+  const RunResult r2 = simulate(setup.cfg, traj, gust, s);
+  EXPECT_EQ(r2.stats.integrator.restarts, 12700 + 2);
+  // Same flight either way (the restart policy changes only integration error, ~1e-2 here).
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(r2.iae[i], r.iae[i], 2e-2 * r.iae[i] + 1e-9);
+}
+
+TEST(SimRun, FailingRunKeepsEveryRowAndNamesFlagAndTime) {
+  const std::string path = ::testing::TempDir() + "smcmpc_failing_run.csv";
+  const FlightSetup setup = make_setup(Preset::kPaper);
+  const HelixTrajectory<double> traj;
+  const PoisonedDisturbance dist(0.3005);
+  SimSettings s;
+  s.inner_mode = setup.inner_mode;
+  s.duration_s = 1.0;
+  RunResult r;
+  {
+    CsvTickLogger log(path);
+    r = simulate(setup.cfg, traj, dist, s, &log);
+    EXPECT_EQ(log.rows(), r.stats.ticks);
+  }
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("CV_"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("t = 0.30"), std::string::npos) << r.error;
+  EXPECT_EQ(r.stats.ticks, 301);  // ticks 0..300 ran; the step from 0.300 to 0.301 failed
+  const std::string csv = slurp(path);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 301);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')).find("t,x,y,z,phi,theta,psi"), 0u);
+  EXPECT_NE(csv.find("\n0.3,"), std::string::npos);
+  std::remove(path.c_str());
+}
+
+TEST(SimRun, SummaryJsonHasTheIssueKeys) {
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  const HelixTrajectory<double> traj;
+  const PaperDisturbance<double> dist;
+  SimSettings s;
+  s.duration_s = 0.5;
+  const RunResult r = simulate(setup.cfg, traj, dist, s);
+  RunInfo info;
+  info.case_name = "helix";
+  info.preset = "digital";
+  info.paper_iae = paper_case(PaperCase::kHelix).paper_iae;
+  const nlohmann::json j = summary_json(info, r);
+  EXPECT_EQ(j.at("case"), "helix");
+  EXPECT_EQ(j.at("preset"), "digital");
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_DOUBLE_EQ(j.at("iae").at(kIaeNames[i]).get<double>(), r.iae[i]);
+  }
+  EXPECT_EQ(j.at("rotor_saturation_fraction").get<double>(), r.stats.rotor_saturation_fraction);
+  EXPECT_GE(j.at("wall_time_s").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j.at("sim_time_s").get<double>(), 0.5);
+  EXPECT_EQ(j.at("stats").at("ticks").get<long>(), 500);
+  EXPECT_EQ(j.at("stats").at("mpc_steps").get<long>(), 50);
+  EXPECT_TRUE(j.at("ok").get<bool>());
+  // Round trip through a file.
+  const std::string path = ::testing::TempDir() + "smcmpc_summary.json";
+  write_summary_json(path, info, r);
+  const nlohmann::json back = nlohmann::json::parse(slurp(path));
+  EXPECT_EQ(back.at("iae"), j.at("iae"));
+  std::remove(path.c_str());
+  EXPECT_THROW(write_summary_json("/nonexistent_dir_smcmpc/s.json", info, r), std::runtime_error);
+}
+
+TEST(SimRun, RejectsBadSettingsByName) {
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  const HelixTrajectory<double> traj;
+  const NoDisturbance<double> dist;
+  SimSettings s;
+  s.duration_s = -1;
+  try {
+    (void)simulate(setup.cfg, traj, dist, s);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("sim.duration_s"), std::string::npos) << e.what();
+  }
+  ControllerConfigD bad = setup.cfg;
+  bad.outer_rate_hz = 300;  // 1000 / 300 is not an integer
+  EXPECT_THROW((void)simulate(bad, traj, dist, SimSettings{}), ConfigError);
+}
+
+TEST(SimRun, PresetsAndCaseNames) {
+  PaperCase c;
+  EXPECT_TRUE(parse_paper_case("helix", c));
+  EXPECT_EQ(c, PaperCase::kHelix);
+  EXPECT_TRUE(parse_paper_case("waypoints", c));
+  EXPECT_EQ(c, PaperCase::kWaypoints);
+  EXPECT_FALSE(parse_paper_case("loop", c));
+  EXPECT_EQ(paper_case(PaperCase::kHelix).duration_s, 60.0);  // ERRATA E6
+  EXPECT_EQ(paper_case(PaperCase::kWaypoints).duration_s, 80.0);
+  const FlightSetup d = make_setup(Preset::kDigital), p = make_setup(Preset::kPaper),
+                    c2 = make_setup(Preset::kPlainSampled);
+  EXPECT_EQ(d.inner_mode, InnerMode::kSampled);
+  EXPECT_EQ(p.inner_mode, InnerMode::kContinuous);
+  EXPECT_EQ(c2.inner_mode, InnerMode::kSampled);
+  EXPECT_DOUBLE_EQ(d.cfg.smc_options.period_s, 1e-3);
+  EXPECT_DOUBLE_EQ(c2.cfg.smc_options.period_s, 1e-3);
+  EXPECT_TRUE(c2.cfg.smc_options.allow_unstable_sampling);
+  EXPECT_FALSE(c2.cfg.smc_options.size_band_from_period);  // the plain paper law
+  ControllerConfigD cfg = d.cfg;
+  set_inner_rate(cfg, 2000);
+  EXPECT_DOUBLE_EQ(cfg.smc_options.period_s, 5e-4);
+  const StateD x0 = paper_initial_state();  // ERRATA E14
+  EXPECT_EQ(x0(0), -1.0);
+  EXPECT_EQ(x0(1), 0.5);
+  EXPECT_EQ(x0(5), 0.5);
+  EXPECT_EQ(x0.tail<6>().cwiseAbs().sum(), 0.0);
+}
+
+#endif  // SMCMPC_SIM_HAS_SIMULATOR
 
 }  // namespace

@@ -76,7 +76,7 @@ void set_inner_rate(ControllerConfigD& cfg, double inner_rate_hz) {
   if (cfg.smc_options.period_s > 0.0) cfg.smc_options.period_s = 1.0 / inner_rate_hz;
 }
 
-void set_inner_mode(Setup& s, InnerMode mode) {
+void set_inner_mode(FlightSetup& s, InnerMode mode) {
   s.inner_mode = mode;
   if (mode == InnerMode::kSampled && !(s.cfg.smc_options.period_s > 0.0)) {
     // A continuous-time law run sampled: tell the SMC its period, and let it run even though its
@@ -86,19 +86,19 @@ void set_inner_mode(Setup& s, InnerMode mode) {
   }
 }
 
-Setup make_setup(Preset p) {
+FlightSetup make_setup(Preset p) {
   switch (p) {
     case Preset::kDigital:
-      return Setup{ControllerConfigD::digital(), InnerMode::kSampled};
+      return FlightSetup{ControllerConfigD::digital(), InnerMode::kSampled};
     case Preset::kPaper:
-      return Setup{ControllerConfigD::paper(), InnerMode::kContinuous};
+      return FlightSetup{ControllerConfigD::paper(), InnerMode::kContinuous};
     case Preset::kPlainSampled: {
-      Setup s{ControllerConfigD::paper(), InnerMode::kContinuous};
+      FlightSetup s{ControllerConfigD::paper(), InnerMode::kContinuous};
       set_inner_mode(s, InnerMode::kSampled);
       return s;
     }
   }
-  return Setup{ControllerConfigD::digital(), InnerMode::kSampled};
+  return FlightSetup{ControllerConfigD::digital(), InnerMode::kSampled};
 }
 
 }  // namespace smcmpc::sim

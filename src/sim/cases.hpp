@@ -34,17 +34,17 @@ const char* to_string(Preset p) noexcept;
 bool parse_preset(const std::string& s, Preset& out) noexcept;
 
 /// A controller configuration and an inner-loop mode.
-struct Setup {
+struct FlightSetup {
   ControllerConfigD cfg;
   InnerMode inner_mode;
 };
 
 /// The preset at its default rates (inner 1 kHz, outer 100 Hz).
-Setup make_setup(Preset p);
+FlightSetup make_setup(Preset p);
 /// Changes the inner rate [Hz]: the SMC's sample period follows when the law is sampled.
 void set_inner_rate(ControllerConfigD& cfg, double inner_rate_hz);
 /// Switches the inner-loop mode. A sampled paper law (period 0 before) gets the inner period and
 /// allow_unstable_sampling, so that it runs (and chatters) rather than being rejected.
-void set_inner_mode(Setup& s, InnerMode mode);
+void set_inner_mode(FlightSetup& s, InnerMode mode);
 
 }  // namespace smcmpc::sim

@@ -110,9 +110,15 @@ nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
       {"error_test_failures", s.integrator.error_test_failures},
       {"nonlinear_conv_failures", s.integrator.nonlinear_conv_failures},
   };
-  j["time_breakdown_s"] = {{"controller", s.controller_time_s},
-                           {"integrator", s.integrator_time_s},
-                           {"logging", s.observer_time_s}};
+  const long outer = s.mpc_steps, inner_only = s.ticks - s.mpc_steps;
+  const double smc_per_tick =
+      inner_only > 0 ? (s.controller_time_s - s.controller_outer_ticks_time_s) / inner_only : 0.0;
+  j["time_breakdown_s"] = {
+      {"controller", s.controller_time_s},
+      {"controller_mpc_estimate", s.controller_outer_ticks_time_s - double(outer) * smc_per_tick},
+      {"controller_smc_mixer_estimate", double(s.ticks) * smc_per_tick},
+      {"integrator", s.integrator_time_s},
+      {"logging", s.observer_time_s}};
   j["config"] = {{"inner_mode", to_string(info.inner_mode)},
                  {"inner_rate_hz", info.inner_rate_hz},
                  {"outer_rate_hz", info.outer_rate_hz},
@@ -122,6 +128,7 @@ nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
                  {"integrator", to_string(info.integrator.kind)},
                  {"rtol", info.integrator.rtol},
                  {"atol", info.integrator.atol},
+                 {"restart_on_input_jumps", info.restart_on_input_jumps},
                  {"u_min", info.u_min},
                  {"u_max", info.u_max},
                  {"rotor_thrust_max_N", info.rotor_thrust_max_N},

@@ -138,15 +138,28 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
       if (!continuous) {
         status = ctrl.step(t, x, traj, rec.ctrl);
         plant.omega_hold = rec.ctrl.omega_rad_s;  // held until the next tick
-        restart = true;                           // the input jumps at every tick
+        // The rotor speeds jump here. CVODE always stops exactly at the tick; it restarts
+        // (CVodeReInit, back to order 1) only if asked: its error test sees the jump anyway, and
+        // restarting every tick costs more steps and accuracy (docs/sim.md).
+        restart = (k == 0) || settings.restart_on_input_jumps;
       } else {
-        if (k % ratio == 0) {
+        const bool due = (k % ratio == 0);
+        if (due) {
           status = ctrl.outer_step(t, x, traj);  // MPC: new phi_r, theta_r from here on
-          restart = true;
+          restart = (k == 0) || settings.restart_on_input_jumps;  // the RHS jumps with them
         }
+        const Status outer_status = status;
         status = worst(status, ctrl.inner(t, x, traj, rec.ctrl));
+        rec.ctrl.outer_updated = due;
+        rec.ctrl.qp_iterations = due ? ctrl.hold().qp_iterations : 0;
+        rec.ctrl.outer_status = outer_status;
+        rec.ctrl.status = status;
       }
-      if (profile) st.controller_time_s += seconds_since(tp);
+      if (profile) {
+        const double dt = seconds_since(tp);
+        st.controller_time_s += dt;
+        if (k % ratio == 0) st.controller_outer_ticks_time_s += dt;
+      }
       if (k % ratio == 0) {
         ++st.mpc_steps;
         qp_sum += rec.ctrl.qp_iterations;

@@ -6,7 +6,7 @@
 ///    the MPC (Controller::outer_step()) still sampled (ERRATA E9: this reproduces the paper).
 /// Time is k / inner_rate_hz from an integer tick counter k. The integrator stops exactly at
 /// every tick and at every breakpoint of the trajectory and discontinuity of the disturbance,
-/// and restarts wherever the right-hand side jumps.
+/// and restarts at the latter (and, optionally, at every jump of the controller output).
 #pragma once
 
 #include <array>
@@ -33,7 +33,13 @@ struct SimSettings {
   double duration_s = 0.0;  ///< 0: the trajectory's default_duration_s()
   IntegratorSettings integrator;
   StateD x0 = paper_initial_state();
-  bool profile = false;             ///< time the controller, integrator and logging separately
+  bool profile = false;  ///< time the controller, integrator and logging separately
+  /// Restart the integrator (CVodeReInit) where the controller's output jumps: every tick in
+  /// sampled mode, every outer step in continuous mode. Off by default: the integrator stops
+  /// exactly there either way, and CVODE's error test handles the jump at lower cost and with
+  /// a smaller global error than an order-1 restart every millisecond (see docs/sim.md).
+  /// Trajectory breakpoints and disturbance discontinuities always restart.
+  bool restart_on_input_jumps = false;
   double divergence_limit_m = 1e3;  ///< |position| beyond this ends the run as failed
   ConfigIssues check(const std::string& prefix = "sim") const;
 };
@@ -78,6 +84,9 @@ struct RunStats {
   IntegratorStats integrator;
   // With SimSettings::profile: where the wall time went [s].
   double controller_time_s = 0.0;  ///< Controller::step / outer_step / inner at the ticks
+  /// The part of controller_time_s spent on ticks that ran the MPC (MPC + SMC + mixer); the rest
+  /// ran the SMC + mixer only. MPC ~ outer - (outer ticks) * (SMC-only time per tick).
+  double controller_outer_ticks_time_s = 0.0;
   double integrator_time_s = 0.0;  ///< integrator, including inner() calls in continuous mode
   double observer_time_s = 0.0;    ///< logging
   long rhs_evals = 0;
