@@ -5,17 +5,16 @@
 ///
 /// Method: the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin 2005), which converges
 /// quadratically to the stabilising solution, followed by an a-posteriori certificate (closed loop
-/// A - BK Schur stable by repeated squaring) and the relative residual. The PBH rank tests
-/// (eigenvalues of A, in double) run only when they are needed: B = 0, a failed iteration, or a
-/// singular Q (detectability). See docs/solvers.md.
+/// A - BK Schur stable by repeated squaring) and the relative residual. Stabilisability and
+/// detectability are decided only when needed (a failed iteration, or a singular Q), by the same
+/// doubling on the auxiliary equations with Q = I (resp. the dual with G = Q): no eigenvalue
+/// solver, bounded work. B = 0 with an unstable A exits at once. See docs/solvers.md.
 #pragma once
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
-#include <complex>
 #include <limits>
 
 #include "smcmpc/status.hpp"
@@ -53,27 +52,55 @@ bool schur_stable(Eigen::Matrix<double, nx, nx> M) noexcept {
   return false;
 }
 
-/// PBH test on the modes |lambda| >= 1 of A: smallest eigenvalue of
-/// (A - lambda I) (A - lambda I)^H + C C^H (stabilisability, C = B) or of its dual form
-/// (detectability: pass A' and C = Q^1/2 via CC' = Q). True when every such mode is reachable.
+/// Rank test by doubling (in double): true when X = A'X(I + G X)^-1 A + H, with G, H >= 0 and
+/// H > 0, has a stabilising solution, i.e. (I + G X)^-1 A is Schur stable. With G = BB' and H = I
+/// this is exactly "(A, B) stabilisable"; with A', G = Q, H = I it is "(A, Q^1/2) detectable".
+/// Bounded: at most max_iter doublings; divergence stops at the first non-finite value.
 template <int nx>
-bool pbh_ok(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nx>& CCt) {
-  using Cplx = std::complex<double>;
-  using CMat = Eigen::Matrix<Cplx, nx, nx>;
-  Eigen::EigenSolver<Eigen::Matrix<double, nx, nx>> es(A, /*computeEigenvectors=*/false);
-  if (es.info() != Eigen::Success) return false;
-  const double scale = std::max(1.0, A.norm() * A.norm() + CCt.norm());
-  for (int i = 0; i < nx; ++i) {
-    const Cplx lam = es.eigenvalues()(i);
-    if (std::abs(lam) < 1.0 - 1e-10) continue;  // stable mode: no condition
-    CMat Am = A.template cast<Cplx>();
-    Am.diagonal().array() -= lam;
-    const CMat Mh = Am * Am.adjoint() + CCt.template cast<Cplx>();
-    Eigen::SelfAdjointEigenSolver<CMat> se(Mh, Eigen::EigenvaluesOnly);
-    if (se.info() != Eigen::Success) return false;
-    if (se.eigenvalues()(0) <= 1e-12 * scale) return false;
+bool doubling_stabilising(const Eigen::Matrix<double, nx, nx>& A,
+                          const Eigen::Matrix<double, nx, nx>& G, int max_iter) noexcept {
+  using M = Eigen::Matrix<double, nx, nx>;
+  const M I = M::Identity();
+  M Ak = A, Gk = G, Hk = I, W, T, dH;
+  Eigen::Matrix<double, nx, 2 * nx> rhs, Y;
+  bool converged = false;
+  for (int k = 0; k < max_iter && !converged; ++k) {
+    W.noalias() = Gk * Hk;
+    W += I;
+    Eigen::PartialPivLU<M> lu(W);
+    rhs.template leftCols<nx>() = Ak;
+    rhs.template rightCols<nx>() = Gk;
+    Y.noalias() = lu.solve(rhs);
+    T.noalias() = Hk * Y.template leftCols<nx>();
+    dH.noalias() = Ak.transpose() * T;
+    T.noalias() = Ak * Y.template rightCols<nx>();
+    Gk.noalias() += T * Ak.transpose();
+    T.noalias() = Ak * Y.template leftCols<nx>();
+    Ak = T;
+    Hk += dH;
+    if (!Hk.allFinite() || !Gk.allFinite() || !Ak.allFinite()) return false;
+    converged = dH.norm() <= 1e-13 * Hk.norm();
   }
-  return true;
+  if (!converged) return false;
+  W.noalias() = G * Hk;
+  W += I;
+  const M Acl = Eigen::PartialPivLU<M>(W).solve(A);
+  return schur_stable<nx>(Acl);
+}
+
+template <int nx, int nu>
+bool stabilisable(const Eigen::Matrix<double, nx, nx>& A,
+                  const Eigen::Matrix<double, nx, nu>& B) noexcept {
+  const double s = std::max(1.0, B.cwiseAbs().maxCoeff());
+  const Eigen::Matrix<double, nx, nx> G = (B / s) * (B / s).transpose();
+  return doubling_stabilising<nx>(A, G, 200);
+}
+
+template <int nx>
+bool detectable(const Eigen::Matrix<double, nx, nx>& A,
+                const Eigen::Matrix<double, nx, nx>& Q) noexcept {
+  const double s = std::max(1.0, Q.cwiseAbs().maxCoeff());
+  return doubling_stabilising<nx>(A.transpose(), Q / s, 200);
 }
 
 }  // namespace detail
@@ -139,8 +166,8 @@ DareResult<S, nx, nu> solve_dare(const Eigen::Matrix<S, nx, nx>& A,
     return res;
   }
   auto classify = [&]() {
-    if (!detail::pbh_ok<nx>(Ad, Bd * Bd.transpose())) return Status::kNotStabilizable;
-    if (!detail::pbh_ok<nx>(MatXd(Ad.transpose()), Qd)) return Status::kNotDetectable;
+    if (!detail::stabilisable<nx, nu>(Ad, Bd)) return Status::kNotStabilizable;
+    if (!detail::detectable<nx>(Ad, Qd)) return Status::kNotDetectable;
     return Status::kDareNotConverged;
   };
 
@@ -208,7 +235,7 @@ DareResult<S, nx, nu> solve_dare(const Eigen::Matrix<S, nx, nx>& A,
     return res;
   }
   // Detectability of (A, Q^1/2): automatic when Q > 0.
-  if (!q_pd && !detail::pbh_ok<nx>(MatXd(Ad.transpose()), Qd)) {
+  if (!q_pd && !detail::detectable<nx>(Ad, Qd)) {
     res.status = Status::kNotDetectable;
     return res;
   }
