@@ -40,6 +40,10 @@ def main():
     ap.add_argument("--out", help="folder for the PNGs (default: beside each CSV)")
     ap.add_argument("--prefix", help="file name prefix (default: the CSV's stem and folder)")
     ap.add_argument("--dpi", type=int, default=110)
+    ap.add_argument("--tmin", type=float, help="plot only t >= TMIN [s] (e.g. to see the chatter)")
+    ap.add_argument("--tmax", type=float, help="plot only t <= TMAX [s]")
+    ap.add_argument("--only", help="comma-separated subset of path3d,position,angles,effort,"
+                    "thrusts,virtual")
     args = ap.parse_args()
 
     try:
@@ -58,6 +62,11 @@ def main():
             print(f"plot_run.py: {path} not found, skipped", file=sys.stderr)
             continue
         d = load(path)
+        if d.get("t") and (args.tmin is not None or args.tmax is not None):
+            lo = args.tmin if args.tmin is not None else -float("inf")
+            hi = args.tmax if args.tmax is not None else float("inf")
+            keep = [i for i, tv in enumerate(d["t"]) if lo <= tv <= hi]
+            d = {h: [v[i] for i in keep] for h, v in d.items()}
         if not d.get("t"):
             print(f"plot_run.py: {path} has no rows, skipped", file=sys.stderr)
             continue
@@ -78,7 +87,12 @@ def main():
         t = d["t"]
         written = []
 
+        only = set(args.only.split(",")) if args.only else None
+
         def save(fig, name):
+            if only is not None and name not in only:
+                plt.close(fig)
+                return
             fig.suptitle(title, fontsize=10)
             fig.tight_layout()
             p = os.path.join(outdir, f"{stem}_{name}.png")

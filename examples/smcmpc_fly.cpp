@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
   std::optional<double> inner_rate, outer_rate, duration, jr, rtol, atol, rk4_step;
   bool no_disturbance = false, quiet = false, restart_each = false;
   std::string out_dir;
-  int log_every = 1;
+  int log_every = 1, max_order = 0;
   app.add_option("--case", case_name,
                  "helix (Case I, Eqs. (67)-(69), 60 s) or waypoints (Case II, Eqs. (70)-(72), "
                  "80 s); ERRATA E6")
@@ -117,6 +117,8 @@ int main(int argc, char** argv) {
                  "cvode-adams (default: Adams + fixed point), cvode-bdf (BDF + dense Newton) or "
                  "rk4 (fixed step, see --rk4-step)")
       ->check(CLI::IsMember({"cvode-adams", "cvode-bdf", "rk4"}));
+  app.add_option("--max-order", max_order, "CVODE's largest order (0: its default)")
+      ->check(CLI::Range(0, 12));
   app.add_option("--rk4-step", rk4_step, "RK4 step bound [s], default 1e-4")
       ->check(CLI::PositiveNumber);
   app.add_flag("--restart-at-input-jumps", restart_each,
@@ -167,6 +169,7 @@ int main(int argc, char** argv) {
     if (rtol) settings.integrator.rtol = *rtol;
     if (atol) settings.integrator.atol = *atol;
     if (rk4_step) settings.integrator.rk4_step_s = *rk4_step;
+    settings.integrator.max_order = max_order;
     if (integrator_name == "cvode-bdf") settings.integrator.kind = IntegratorKind::kCvodeBdf;
     if (integrator_name == "rk4") settings.integrator.kind = IntegratorKind::kRk4;
     settings.inner_mode = setup.inner_mode;

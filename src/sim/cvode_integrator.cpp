@@ -6,6 +6,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -76,6 +77,10 @@ class CvodeIntegrator final : public Integrator {
     check_setup("CVodeSetUserData", CVodeSetUserData(mem_.get(), this));
     check_setup("CVodeSStolerances", CVodeSStolerances(mem_.get(), s.rtol, s.atol));
     check_setup("CVodeSetMaxNumSteps", CVodeSetMaxNumSteps(mem_.get(), s.max_steps));
+    if (s.max_order > 0) {
+      check_setup("CVodeSetMaxOrd",
+                  CVodeSetMaxOrd(mem_.get(), bdf ? std::min(s.max_order, 5) : s.max_order));
+    }
     if (bdf) {
       // BDF needs Newton iterations and so a linear solver: dense, difference-quotient Jacobian.
       A_.reset(SUNDenseMatrix(12, 12, ctx_.get()));

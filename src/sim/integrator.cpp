@@ -34,6 +34,9 @@ ConfigIssues IntegratorSettings::check(const std::string& prefix) const {
   }
   detail::check_positive(out, prefix + ".rk4_step_s", rk4_step_s);
   detail::check_nonnegative(out, prefix + ".initial_step_s", initial_step_s);
+  if (max_order < 0 || max_order > 12) {
+    out.push_back({prefix + ".max_order", double(max_order), "must be 0 (default) or 1..12"});
+  }
   return out;
 }
 

@@ -42,6 +42,8 @@ struct IntegratorSettings {
   /// time to the next stop, one tick) and, without a hint, CVODE's own estimate (a few extra
   /// right-hand-side calls). A step that is too long just fails the error test and is cut.
   double initial_step_s = 0.0;
+  /// Largest method order (Adams 1..12, BDF 1..5); 0 keeps CVODE's default (12 / 5).
+  int max_order = 0;
   /// Check every value; empty when valid.
   ConfigIssues check(const std::string& prefix = "integrator") const;
 };
