@@ -525,12 +525,12 @@ class BoxQp {
     Result res{Status::kOk, 0, S(0)};
     // Bounds: NaN -> non-finite; l > u, l = +inf or u = -inf -> infeasible.
     bool nan_bound = false, infeasible = false;
-    const S inf = std::numeric_limits<S>::infinity();
+    const double inf = std::numeric_limits<double>::infinity();
     for (int i = 0; i < n; ++i) {
       const double lo = value_of(lower(i)), hi = value_of(upper(i));
       if (std::isnan(lo) || std::isnan(hi)) {
         nan_bound = true;
-      } else if (lo > hi || lo == value_of(inf) || hi == -value_of(inf)) {
+      } else if (lo > hi || lo == inf || hi == -inf) {
         infeasible = true;
       }
     }
@@ -543,7 +543,7 @@ class BoxQp {
     }
     if (res.status != Status::kOk) {
       safe_point(lower, upper, U);
-      res.kkt_residual = inf;
+      res.kkt_residual = S(inf);
       return res;
     }
     if (kSplittable && split_) {
