@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -31,6 +32,26 @@ std::string one_line(std::string s) {
   for (std::size_t p; (p = s.find("\n  ")) != std::string::npos;) s.replace(p, 3, "; ");
   for (auto& c : s) c = (c == '\n') ? ' ' : c;
   return s;
+}
+
+/// "must be > 0" without CLI11's long printed range.
+CLI::Validator number_check(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& s) -> std::string {
+        double v = 0;
+        try {
+          std::size_t used = 0;
+          v = std::stod(s, &used);
+          if (used != s.size()) return "not a number: " + s;
+        } catch (const std::exception&) {
+          return "not a number: " + s;
+        }
+        if (!std::isfinite(v) || (allow_zero ? v < 0 : v <= 0)) {
+          return std::string(allow_zero ? "must be >= 0" : "must be > 0") + ", got " + s;
+        }
+        return std::string();
+      },
+      allow_zero ? "NONNEGATIVE" : "POSITIVE");
 }
 
 int usage_error(const std::string& msg) {
@@ -80,6 +101,7 @@ int main(int argc, char** argv) {
   bool no_disturbance = false, quiet = false, restart_each = false;
   std::string out_dir;
   int log_every = 1, max_order = 0;
+  long max_steps = 0;
   app.add_option("--case", case_name,
                  "helix (Case I, Eqs. (67)-(69), 60 s) or waypoints (Case II, Eqs. (70)-(72), "
                  "80 s); ERRATA E6")
@@ -98,29 +120,32 @@ int main(int argc, char** argv) {
                  "--inner sampled is the plain sampled paper law, which chatters at 1 kHz (E9)")
       ->check(CLI::IsMember({"sampled", "continuous"}));
   app.add_option("--inner-rate", inner_rate, "inner (SMC) rate [Hz], default 1000")
-      ->check(CLI::PositiveNumber);
+      ->check(number_check(false));
   app.add_option("--outer-rate", outer_rate,
                  "outer (MPC) rate [Hz], default 100; inner/outer must be an integer. The MPC's "
                  "model step Delta t follows (1 / rate)")
-      ->check(CLI::PositiveNumber);
+      ->check(number_check(false));
   app.add_option("--duration", duration, "flight time [s], default the case's (60 / 80)")
-      ->check(CLI::PositiveNumber);
+      ->check(number_check(false));
   app.add_option("--jr", jr, "rotor inertia J_r [kg m^2], default 6e-5 (ERRATA E4)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(number_check(true));
   app.add_flag("--no-disturbance", no_disturbance,
                "fly without the disturbance of Eqs. (65)-(66) (on from 20 s by default)");
   app.add_option("--rtol", rtol, "CVODE relative tolerance, default 1e-6")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--atol", atol, "CVODE absolute tolerance, default 1e-9")
-      ->check(CLI::PositiveNumber);
+      ->check(number_check(false));
+  app.add_option("--atol", atol, "CVODE absolute tolerance (every state), default 1e-9")
+      ->check(number_check(false));
   app.add_option("--integrator", integrator_name,
                  "cvode-adams (default: Adams + fixed point), cvode-bdf (BDF + dense Newton) or "
                  "rk4 (fixed step, see --rk4-step)")
       ->check(CLI::IsMember({"cvode-adams", "cvode-bdf", "rk4"}));
+  app.add_option("--max-steps", max_steps,
+                 "CVODE's internal step limit per tick (mxstep), default 20000")
+      ->check(CLI::Range(1L, 100000000L));
   app.add_option("--max-order", max_order, "CVODE's largest order (0: its default)")
       ->check(CLI::Range(0, 12));
   app.add_option("--rk4-step", rk4_step, "RK4 step bound [s], default 1e-4")
-      ->check(CLI::PositiveNumber);
+      ->check(number_check(false));
   app.add_flag("--restart-at-input-jumps", restart_each,
                "CVodeReInit at every tick (sampled) or outer step (continuous), not only at the "
                "trajectory's breakpoints and the disturbance onset");
@@ -128,7 +153,7 @@ int main(int argc, char** argv) {
                  "folder for <case>.csv and <case>.json (created if missing); without it nothing "
                  "is written");
   app.add_option("--log-every", log_every, "write every n-th tick to the CSV, default 1")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000000));
   app.add_flag("--quiet", quiet, "no progress line");
 
   try {
@@ -170,6 +195,7 @@ int main(int argc, char** argv) {
     if (atol) settings.integrator.atol = *atol;
     if (rk4_step) settings.integrator.rk4_step_s = *rk4_step;
     settings.integrator.max_order = max_order;
+    if (max_steps > 0) settings.integrator.max_steps = max_steps;
     if (integrator_name == "cvode-bdf") settings.integrator.kind = IntegratorKind::kCvodeBdf;
     if (integrator_name == "rk4") settings.integrator.kind = IntegratorKind::kRk4;
     settings.inner_mode = setup.inner_mode;
