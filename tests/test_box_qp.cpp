@@ -264,12 +264,12 @@ TYPED_TEST(BoxQpRandom, KktConditionsUpToCond1e8) {
       ASSERT_EQ(qp.set_hessian(p.H), Status::kOk);
       const auto r = qp.solve(p.g, p.l, p.u, U);
       ASSERT_EQ(r.status, Status::kOk) << "cond " << cond << " case " << c;
-      EXPECT_TRUE(kkt_holds<S, n>(p, U, qp.active_set())) << "cond " << cond << " case " << c;
+      EXPECT_TRUE((kkt_holds<S, n>(p, U, qp.active_set()))) << "cond " << cond << " case " << c;
       EXPECT_LE(r.iterations, qp.settings().max_iter);
       ASSERT_EQ(warm.set_hessian(p.H), Status::kOk);
       const auto rw = warm.solve(p.g, p.l, p.u, U);
       ASSERT_EQ(rw.status, Status::kOk);
-      EXPECT_TRUE(kkt_holds<S, n>(p, U, warm.active_set())) << "warm, cond " << cond;
+      EXPECT_TRUE((kkt_holds<S, n>(p, U, warm.active_set()))) << "warm, cond " << cond;
     }
   }
 }
@@ -292,7 +292,7 @@ TYPED_TEST(BoxQpRandom, WarmStartAlongASlowlyChangingGradient) {
     const auto rc = cold.solve(p.g, p.l, p.u, Uc);
     ASSERT_EQ(rw.status, Status::kOk);
     ASSERT_EQ(rc.status, Status::kOk);
-    EXPECT_TRUE(kkt_holds<S, n>(p, Uw, warm.active_set()));
+    EXPECT_TRUE((kkt_holds<S, n>(p, Uw, warm.active_set())));
     EXPECT_LE((Uw - Uc).template cast<double>().cwiseAbs().maxCoeff(),
               1e3 * eps_of(S()) * 1e3 * (1.0 + Uc.template cast<double>().cwiseAbs().maxCoeff()));
     warm_it += rw.iterations;
@@ -449,7 +449,7 @@ TEST(BoxQpBadInput, NonFiniteGradientOrBounds) {
   EXPECT_TRUE(U.allFinite());
   // The solver still works afterwards.
   EXPECT_EQ(qp.solve(p.g, p.l, p.u, U).status, Status::kOk);
-  EXPECT_TRUE(kkt_holds<double, 6>(p, U, qp.active_set()));
+  EXPECT_TRUE((kkt_holds<double, 6>(p, U, qp.active_set())));
 }
 
 TEST(BoxQpBadInput, InfeasibleBounds) {
@@ -497,7 +497,7 @@ TEST(BoxQpBadInput, GarbageWarmStart) {
     ASSERT_EQ(qp.set_hessian(p.H), Status::kOk);  // factor ordered by the garbage set
     ASSERT_EQ(qp.solve(p.g, p.l, p.u, U).status, Status::kOk);
     EXPECT_MATRIX_NEAR(U, Ur, 1e-10 * (1 + Ur.cwiseAbs().maxCoeff()));
-    EXPECT_TRUE(kkt_holds<double, 6>(p, U, qp.active_set()));
+    EXPECT_TRUE((kkt_holds<double, 6>(p, U, qp.active_set())));
     for (int i = 0; i < 6; ++i) garbage(i) = (i % 2) ? 1 : -1;  // every bound active
     qp.set_active_set(garbage);
     ASSERT_EQ(qp.solve(p.g, p.l, p.u, U).status, Status::kOk);
@@ -523,7 +523,7 @@ TEST(BoxQpBadInput, IterationCapGivesAFeasiblePoint) {
       EXPECT_GT(r.kkt_residual, 0.0);
     } else {
       EXPECT_EQ(r.status, Status::kOk);
-      EXPECT_TRUE(kkt_holds<double, 6>(p, U, qp.active_set()));
+      EXPECT_TRUE((kkt_holds<double, 6>(p, U, qp.active_set())));
     }
   }
   EXPECT_GT(capped, 0);  // the cap was actually hit
