@@ -12,11 +12,18 @@ using namespace smcmpc::test;
 
 constexpr PaperCase kCase = PaperCase::kHelix;
 
+/// The whole flight with preset `p`, flown once per process (ctest runs each test alone).
 const Flight& full_flight(Preset p) {
-  static const Flight paper = fly_case(kCase, Preset::kPaper, 0);
-  static const Flight digital = fly_case(kCase, Preset::kDigital, 0);
+  if (p == Preset::kPaper) {
+    static const Flight paper = fly_case(kCase, Preset::kPaper, 0);
+    return paper;
+  }
+  if (p == Preset::kDigital) {
+    static const Flight digital = fly_case(kCase, Preset::kDigital, 0);
+    return digital;
+  }
   static const Flight plain = fly_case(kCase, Preset::kPlainSampled, 0);
-  return p == Preset::kPaper ? paper : (p == Preset::kDigital ? digital : plain);
+  return plain;
 }
 
 TEST(ClosedLoopCase1, EveryPresetFliesAShortRun) {
