@@ -23,6 +23,10 @@ add_executable(smcmpc-fly smcmpc_fly.cpp)
 target_link_libraries(smcmpc-fly PRIVATE smcmpc::sim CLI11::CLI11)
 smcmpc_internal_target(smcmpc-fly)
 
+add_executable(smcmpc-hover 02_hover.cpp)
+target_link_libraries(smcmpc-hover PRIVATE smcmpc::sim)
+smcmpc_internal_target(smcmpc-hover)
+
 set(SMCMPC_PAPER_RUNS "${CMAKE_BINARY_DIR}/paper-runs")
 set(_fly $<TARGET_FILE:smcmpc-fly>)
 if(SMCMPC_PYTHON3)
