@@ -41,6 +41,20 @@ function(smcmpc_internal_target tgt)
   endif()
 endfunction()
 
+# The heaviest templates instantiated once, for our own compiled targets (tests, benchmarks,
+# harness): they define SMCMPC_EXTERN_TEMPLATES through this library. Not installed; users of
+# the headers are unaffected.
+if(SMCMPC_BUILD_SIM OR SMCMPC_BUILD_TESTS OR SMCMPC_BUILD_BENCHMARKS)
+  add_library(smcmpc_instances STATIC src/instances.cpp)
+  target_link_libraries(smcmpc_instances PUBLIC smcmpc::smcmpc)
+  target_compile_definitions(smcmpc_instances INTERFACE SMCMPC_EXTERN_TEMPLATES)
+  set_target_properties(smcmpc_instances PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  smcmpc_internal_target(smcmpc_instances)
+  if(SMCMPC_SANITIZE)  # the sanitizer runtime must reach whoever links the instances
+    target_link_options(smcmpc_instances INTERFACE -fsanitize=address,undefined)
+  endif()
+endif()
+
 if(SMCMPC_BUILD_SIM)
   add_subdirectory(src)
   add_subdirectory(examples)

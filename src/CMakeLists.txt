@@ -18,7 +18,7 @@ add_library(smcmpc::sim ALIAS smcmpc_sim)
 target_include_directories(smcmpc_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_features(smcmpc_sim PUBLIC cxx_std_17)
 target_link_libraries(smcmpc_sim
-  PUBLIC smcmpc::smcmpc nlohmann_json::nlohmann_json
+  PUBLIC smcmpc::smcmpc smcmpc_instances nlohmann_json::nlohmann_json
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunnonlinsolfixedpoint
           SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)
 if(SMCMPC_SIM_HAS_SIMULATOR)

@@ -9,7 +9,8 @@ if(SMCMPC_BUILD_TESTS)
   # Shared test helpers (EXPECT_MATRIX_NEAR, the allocation counter).
   add_library(smcmpc_test_support INTERFACE)
   target_include_directories(smcmpc_test_support INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}")
-  target_link_libraries(smcmpc_test_support INTERFACE smcmpc::smcmpc GTest::gtest GTest::gtest_main)
+  target_link_libraries(smcmpc_test_support INTERFACE smcmpc::smcmpc smcmpc_instances GTest::gtest
+                                                      GTest::gtest_main)
   # Every test binary checks Eigen allocations (set_is_malloc_allowed) and gets the data path.
   target_compile_definitions(smcmpc_test_support INTERFACE EIGEN_RUNTIME_NO_MALLOC
       SMCMPC_QP_DATA_FILE="${SMCMPC_QP_DATA_FILE}")
@@ -27,8 +28,17 @@ if(SMCMPC_BUILD_TESTS)
       target_link_libraries(${name} PRIVATE smcmpc::sim)
     endif()
     smcmpc_internal_target(${name})
-    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                         PROPERTIES LABELS "unit")
+    if(name MATCHES "^test_closed_loop")
+      # Whole-length paper runs (gtest names Full*) are labelled "full"; the rest "unit".
+      gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                           TEST_FILTER "-Full*" TEST_LIST ${name}_unit PROPERTIES LABELS "unit")
+      gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                           TEST_FILTER "Full*" TEST_LIST ${name}_full
+                           PROPERTIES LABELS "full" ENVIRONMENT SMCMPC_FULL_RUNS=1 TIMEOUT 600)
+    else()
+      gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                           PROPERTIES LABELS "unit")
+    endif()
   endforeach()
 endif()
 

@@ -168,6 +168,36 @@ class BoxQpCore {
   /// on exit. x is written feasible. Returns the number of subspace solves in `iterations`.
   Status solve(const Vec& g, const Vec& l, const Vec& u, Vec& x, State& state, int max_iter,
                int& iterations, S& kkt) noexcept {
+    Status st = solve_once(g, l, u, x, state, max_iter, iterations, kkt);
+    if (st == Status::kOk && !stationary(g, x, kkt)) {
+      // A warm start on a bound of huge magnitude (or a garbage working set) can leave the
+      // subspace solve without significant digits: the multiplier test passes while a free
+      // variable is not stationary. Found by fuzzing; retry once from a cold start.
+      for (int i = 0; i < m; ++i) state[i] = kFree;
+      int more = 0;
+      st = solve_once(g, l, u, x, state, max_iter, more, kkt);
+      iterations += more;
+      if (st == Status::kOk && !stationary(g, x, kkt)) st = Status::kQpMaxIterations;
+    }
+    return st;
+  }
+
+ private:
+  /// The reported KKT residual is small against the data's scale (sqrt(eps) relative: loose
+  /// enough for cond(H) up to 1e8 in double, tight enough to catch a lost subspace solve).
+  bool stationary(const Vec& g, const Vec& x, const S& kkt) const noexcept {
+    double scale = 1.0;  // plain values: also for AutoDiff scalars
+    const double hs = value_of(h_scale_);
+    for (int i = 0; i < m; ++i) {
+      scale = std::max(scale, std::abs(value_of(g(i))));
+      scale = std::max(scale, hs * std::abs(value_of(x(i))));
+    }
+    const double eps = ScalarTraits<S>::epsilon();
+    return value_of(kkt) <= std::sqrt(eps) * scale;
+  }
+
+  Status solve_once(const Vec& g, const Vec& l, const Vec& u, Vec& x, State& state, int max_iter,
+                    int& iterations, S& kkt) noexcept {
     using std::abs;
     iterations = 0;
     const S eps = Eigen::NumTraits<S>::epsilon();
@@ -266,7 +296,6 @@ class BoxQpCore {
     return st;
   }
 
- private:
   static S abs_(const S& v) {
     using std::abs;
     return abs(v);
@@ -492,13 +521,22 @@ class BoxQp {
           H0.col(b) = e0;
           H1.col(b) = e1;
           acc += e0 * S(0) + e1 * S(0);  // NaN unless all entries are finite
-          off_zero &= ((o0.array() == S(0)).all() & (o1.array() == S(0)).all());  // NaN fails
+          off_zero =
+              off_zero && (o0.array() == S(0)).all() && (o1.array() == S(0)).all();  // NaN fails
         }
         const bool fin = is_finite(acc.sum());
         if (!fin) return hess_status_ = Status::kNonFiniteInput;
         checked = off_zero;  // else the off-diagonal blocks still need the finiteness check
         if (off_zero) {
           split_ = true;
+          // Only the lower triangle counts, also in the gradient: mirror it (found by fuzzing a
+          // non-symmetric H, which gave a wrong U with a zero reported KKT residual).
+          for (int b = 0; b < kHalf; ++b) {
+            for (int a = b + 1; a < kHalf; ++a) {
+              H0(b, a) = H0(a, b);
+              H1(b, a) = H1(a, b);
+            }
+          }
           half_[0].prepare(hstate_of(0));
           half_[1].prepare(hstate_of(1));
           bool ok0 = false, ok1 = false;
@@ -514,7 +552,7 @@ class BoxQp {
     }
     if (!checked && !detail::all_finite_fast(H)) return hess_status_ = Status::kNonFiniteInput;
     split_ = false;
-    full_.hessian() = H;
+    full_.hessian() = H.template selfadjointView<Eigen::Lower>();  // lower triangle only
     full_.prepare(state_);
     return hess_status_ = full_.factorize();
   }

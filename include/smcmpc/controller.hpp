@@ -438,4 +438,8 @@ class Controller {
 
 using ControllerD = Controller<double, 10>;
 
+#ifdef SMCMPC_EXTERN_TEMPLATES  // see mpc.hpp
+extern template class Controller<double, 10>;
+#endif
+
 }  // namespace smcmpc

@@ -107,12 +107,14 @@ bool detectable(const Eigen::Matrix<double, nx, nx>& A,
 
 /// Solves Eq. (60) (ERRATA E2) for fixed sizes. No allocation, bounded work, never throws.
 /// Q must be symmetric >= 0, R symmetric > 0 (checked in double).
+namespace detail {
+
 template <typename S, int nx, int nu>
-DareResult<S, nx, nu> solve_dare(const Eigen::Matrix<S, nx, nx>& A,
-                                 const Eigen::Matrix<S, nx, nu>& B,
-                                 const Eigen::Matrix<S, nx, nx>& Q,
-                                 const Eigen::Matrix<S, nu, nu>& R,
-                                 const DareSettings& settings = {}) noexcept {
+DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
+                                          const Eigen::Matrix<S, nx, nu>& B,
+                                          const Eigen::Matrix<S, nx, nx>& Q,
+                                          const Eigen::Matrix<S, nu, nu>& R,
+                                          const DareSettings& settings) noexcept {
   using MatX = Eigen::Matrix<S, nx, nx>;
   using MatXd = Eigen::Matrix<double, nx, nx>;
   DareResult<S, nx, nu> res;
@@ -240,6 +242,40 @@ DareResult<S, nx, nu> solve_dare(const Eigen::Matrix<S, nx, nx>& A,
     return res;
   }
   res.status = Status::kOk;
+  return res;
+}
+
+}  // namespace detail
+
+/// Eq. (60) with the minus sign of ERRATA E2, for any scale of Q and R: the equation is
+/// homogeneous (P(sQ, sR) = s P(Q, R), same K), so Q and R are divided by the power of two
+/// nearest their largest entry before solving and P is multiplied back. Without this, weights
+/// near 1e300 overflowed the residual to NaN while the status said kOk (found by fuzzing).
+template <typename S, int nx, int nu>
+DareResult<S, nx, nu> solve_dare(const Eigen::Matrix<S, nx, nx>& A,
+                                 const Eigen::Matrix<S, nx, nu>& B,
+                                 const Eigen::Matrix<S, nx, nx>& Q,
+                                 const Eigen::Matrix<S, nu, nu>& R,
+                                 const DareSettings& settings = {}) noexcept {
+  if (!all_finite(Q) || !all_finite(R)) {
+    return detail::solve_dare_unscaled<S, nx, nu>(A, B, Q, R, settings);
+  }
+  double big = 0.0;
+  for (int j = 0; j < nx; ++j)
+    for (int i = 0; i < nx; ++i) big = std::max(big, std::abs(value_of(Q(i, j))));
+  for (int j = 0; j < nu; ++j)
+    for (int i = 0; i < nu; ++i) big = std::max(big, std::abs(value_of(R(i, j))));
+  if (!(big > 0.0)) return detail::solve_dare_unscaled<S, nx, nu>(A, B, Q, R, settings);
+  const S scale = S(std::ldexp(1.0, std::ilogb(big)));  // exact power of two
+  const Eigen::Matrix<S, nx, nx> Qs = Q / scale;
+  const Eigen::Matrix<S, nu, nu> Rs = R / scale;
+  DareResult<S, nx, nu> res = detail::solve_dare_unscaled<S, nx, nu>(A, B, Qs, Rs, settings);
+  res.P *= scale;
+  if (res.status == Status::kOk && !all_finite(res.P)) res.status = Status::kNonFiniteInput;
+  // A residual that overflows (e.g. A with entries near 1e86) certifies nothing: not kOk.
+  if (res.status == Status::kOk && !is_finite(res.relative_residual)) {
+    res.status = Status::kDareNotConverged;
+  }
   return res;
 }
 

@@ -500,4 +500,11 @@ class Mpc {
 using MpcD = Mpc<double, 10>;
 using MpcF = Mpc<float, 10>;
 
+#ifdef SMCMPC_EXTERN_TEMPLATES
+// Opt-in compile-time saver: a project that instantiates these once in one source file
+// (`template class smcmpc::Mpc<double, 10>;`, see src/instances.cpp) can define
+// SMCMPC_EXTERN_TEMPLATES elsewhere, so that other files do not instantiate them again.
+extern template class Mpc<double, 10>;
+#endif
+
 }  // namespace smcmpc

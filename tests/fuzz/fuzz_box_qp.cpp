@@ -53,6 +53,15 @@ void run(FuzzedDataProvider& in) {
       if (kind == 2) std::swap(l(i), u(i));  // possibly l > u
     }
     Vec U;
+    if (std::getenv("FUZZ_TRACE")) {
+      std::fprintf(stderr, "mode %d H", mode);
+      for (int i = 0; i < n * n; ++i) std::fprintf(stderr, " %.17g", H.data()[i]);
+      std::fprintf(stderr, "\nround %d active", round);
+      for (int i = 0; i < n; ++i) std::fprintf(stderr, " %d", qp.active_set()(i));
+      for (int i = 0; i < n; ++i)
+        std::fprintf(stderr, "\n  g=%.17g l=%.17g u=%.17g", g(i), l(i), u(i));
+      std::fprintf(stderr, "\n");
+    }
     const auto r = qp.solve(g, l, u, U);
     FUZZ_CHECK(U.allFinite());
     bool feasible_data = g.allFinite() && !l.hasNaN() && !u.hasNaN();
@@ -78,6 +87,9 @@ void run(FuzzedDataProvider& in) {
       } else if (at_u) {
         FUZZ_CHECK(grad(i) <= tol);
       } else {
+        if (!(std::abs(grad(i)) <= tol))
+          std::fprintf(stderr, "free %d grad %g tol %g U %.17g kkt %g\n", i, grad(i), tol, U(i),
+                       double(r.kkt_residual));
         FUZZ_CHECK(std::abs(grad(i)) <= tol);
       }
     }
@@ -85,7 +97,10 @@ void run(FuzzedDataProvider& in) {
       std::fprintf(stderr, "n=%d mode=%d kkt=%g tol=%g cond=%g scale=%g\n", n, mode,
                    double(r.kkt_residual), tol, cond, scale);
       for (int i = 0; i < n; ++i)
-        std::fprintf(stderr, "  l=%g u=%g U=%g grad=%g\n", l(i), u(i), U(i), grad(i));
+        std::fprintf(stderr, "  l=%.17g u=%.17g U=%.17g grad=%g g=%.17g\n", l(i), u(i), U(i),
+                     grad(i), g(i));
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) std::fprintf(stderr, "H(%d,%d)=%.17g\n", i, j, H(i, j));
     }
     FUZZ_CHECK(r.kkt_residual <= tol);
   }
