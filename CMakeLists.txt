@@ -31,6 +31,10 @@ set(SMCMPC_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
 # Warnings and sanitizers for our own compiled targets (never on the INTERFACE target).
 function(smcmpc_internal_target tgt)
   target_compile_options(${tgt} PRIVATE -Wall -Wextra -Wpedantic)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    # GoogleTest's TYPED_TEST_SUITE(Name, Types) leaves its variadic '...' empty.
+    target_compile_options(${tgt} PRIVATE -Wno-gnu-zero-variadic-macro-arguments)
+  endif()
   if(SMCMPC_WERROR)
     target_compile_options(${tgt} PRIVATE -Werror)
   endif()

@@ -193,7 +193,8 @@ TEST(Disturbance, ShiftedOnsetAndValidation) {
   EXPECT_MATRIX_NEAR(f, fe, 1e-16);
   EXPECT_MATRIX_NEAR(tau, te, 1e-16);
   EXPECT_EQ(late.discontinuity(0), 30.0);
-  EXPECT_THROW(PaperDisturbance<double>(std::numeric_limits<double>::quiet_NaN()), ConfigError);
+  EXPECT_THROW((void)PaperDisturbance<double>(std::numeric_limits<double>::quiet_NaN()),
+               ConfigError);
   try {
     const ConstantDisturbance<double> bad(
         Eigen::Vector3d(0, std::numeric_limits<double>::infinity(), 0), Eigen::Vector3d::Zero());

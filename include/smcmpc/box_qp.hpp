@@ -172,11 +172,14 @@ class BoxQpCore {
     if (st == Status::kOk && !stationary(g, x, kkt)) {
       // A warm start on a bound of huge magnitude (or a garbage working set) can leave the
       // subspace solve without significant digits: the multiplier test passes while a free
-      // variable is not stationary. Found by fuzzing; retry once from a cold start.
-      for (int i = 0; i < m; ++i) state[i] = kFree;
-      int more = 0;
-      st = solve_once(g, l, u, x, state, max_iter, more, kkt);
-      iterations += more;
+      // variable is not stationary. Found by fuzzing; retry once from a cold start with the
+      // iterations left, and never report kOk for a non-stationary point.
+      if (iterations < max_iter) {
+        for (int i = 0; i < m; ++i) state[i] = kFree;
+        int more = 0;
+        st = solve_once(g, l, u, x, state, max_iter - iterations, more, kkt);
+        iterations += more;
+      }
       if (st == Status::kOk && !stationary(g, x, kkt)) st = Status::kQpMaxIterations;
     }
     return st;
@@ -292,6 +295,9 @@ class BoxQpCore {
       int worst = -1;
       S worst_v(0), xmax(0);
       kkt = kkt_pass(x, state, worst, worst_v, xmax);
+      // The cap can fall on the pass that reached the optimum (e.g. every variable clamped by
+      // the projection with the right multiplier signs): then it is solved.
+      if (kkt == S(0)) st = Status::kOk;
     }
     return st;
   }
