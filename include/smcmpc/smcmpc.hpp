@@ -2,16 +2,16 @@
 /// Umbrella header: the whole smcmpc library (no SUNDIALS, no I/O).
 #pragma once
 
-#include "smcmpc/dynamics.hpp"
-#include "smcmpc/trajectory.hpp"
-#include "smcmpc/disturbance.hpp"
-#include "smcmpc/smc.hpp"
-#include "smcmpc/box_qp.hpp"
-#include "smcmpc/dare.hpp"
 #include "smcmpc/attitude_reference.hpp"
-#include "smcmpc/mpc.hpp"
+#include "smcmpc/box_qp.hpp"
 #include "smcmpc/controller.hpp"
+#include "smcmpc/dare.hpp"
+#include "smcmpc/disturbance.hpp"
+#include "smcmpc/dynamics.hpp"
 #include "smcmpc/mixer.hpp"
+#include "smcmpc/mpc.hpp"
 #include "smcmpc/params.hpp"
+#include "smcmpc/smc.hpp"
 #include "smcmpc/status.hpp"
+#include "smcmpc/trajectory.hpp"
 #include "smcmpc/types.hpp"
