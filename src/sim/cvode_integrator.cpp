@@ -15,6 +15,7 @@
 #include <type_traits>
 
 #include "sim/integrator.hpp"
+#include "sim/serial_kernels.hpp"
 #include "sim/sundials_compat.hpp"
 
 namespace smcmpc::sim {
@@ -67,6 +68,8 @@ class CvodeIntegrator final : public Integrator {
     ctx_.reset(raw_ctx);
     y_.reset(N_VNew_Serial(12, ctx_.get()));
     if (!y_) fail_setup("N_VNew_Serial", -1);
+    // Before CVodeInit: CVODE's internal vectors are clones of y and copy its ops table.
+    if (s.fast_vector_kernels) serial_kernels::install(y_.get());
     N_VConst(0.0, y_.get());
     const bool bdf = s.kind == IntegratorKind::kCvodeBdf;
     mem_.reset(CVodeCreate(bdf ? CV_BDF : CV_ADAMS, ctx_.get()));

@@ -44,6 +44,10 @@ struct IntegratorSettings {
   double initial_step_s = 0.0;
   /// Largest method order (Adams 1..12, BDF 1..5); 0 keeps CVODE's default (12 / 5).
   int max_order = 0;
+  /// CVODE's vector operations with the inlined kernels of src/sim/serial_kernels.hpp instead
+  /// of libsundials' serial ones: same arithmetic, about 1.5x faster runs on this 12-state
+  /// plant. Off: the library's own kernels (for comparison; tests check they agree).
+  bool fast_vector_kernels = true;
   /// Check every value; empty when valid.
   ConfigIssues check(const std::string& prefix = "integrator") const;
 };

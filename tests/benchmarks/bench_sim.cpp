@@ -83,6 +83,17 @@ void BM_Case2Digital_CvodeOverRk4(benchmark::State& state) {
 }
 BENCHMARK(BM_Case2Digital_CvodeOverRk4)->Unit(benchmark::kMillisecond);
 
+/// CVODE with libsundials' own serial N_Vector kernels (IntegratorSettings::fast_vector_kernels
+/// off): what src/sim/serial_kernels.hpp saves.
+void BM_Case2Digital_CvodeSundialsKernels(benchmark::State& state) {
+  IntegratorSettings s;
+  s.fast_vector_kernels = false;
+  RunResult r;
+  for (auto _ : state) r = fly(Preset::kDigital, s);
+  report(state, r);
+}
+BENCHMARK(BM_Case2Digital_CvodeSundialsKernels)->Unit(benchmark::kMillisecond);
+
 /// With the per-tick CSV log written to a temporary file (what smcmpc-fly --out costs).
 void BM_Case2Digital_CvodeWithCsv(benchmark::State& state) {
   const std::string path = "/tmp/smcmpc_bench_sim.csv";

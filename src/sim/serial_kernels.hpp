@@ -1,0 +1,185 @@
+/// @file
+/// Faster kernels for the serial N_Vector that CVODE uses for the 12-state plant. Private to
+/// src/sim/cvode_integrator.cpp.
+///
+/// Why: CVODE spends most of a step in N_Vector operations (error weights, WRMS norms, the
+/// Nordsieck updates). On the 12-entry vectors here Debian's libsundials kernels cost
+/// 25-80 ns a call (N_VWrmsNorm about 80 ns), and CVODE's fused operations are off by default,
+/// so their generic fall-backs loop over N_VLinearSum. These replacements are the same
+/// arithmetic written as plain loops the compiler vectorises, plus the fused operations.
+/// They are installed in the ops table of the vector given to CVodeInit (the documented
+/// N_Vector extension point: every clone copies the table), so CVODE itself is unchanged.
+/// tests/test_sim.cpp checks them against the library's own kernels.
+#pragma once
+
+#include <nvector/nvector_serial.h>
+
+#include <cmath>
+
+namespace smcmpc::sim::serial_kernels {
+
+inline sunrealtype* data(N_Vector v) { return NV_DATA_S(v); }
+inline sunindextype size(N_Vector v) { return NV_LENGTH_S(v); }
+
+/// The plant's state size: loops of this length get a compile-time trip count (unrolled and
+/// vectorised); other lengths take the generic loop.
+inline constexpr sunindextype kPlantSize = 12;
+
+template <typename F>
+inline void each(sunindextype n, F&& f) {
+  if (n == kPlantSize) {
+    for (sunindextype i = 0; i < kPlantSize; ++i) f(i);
+  } else {
+    for (sunindextype i = 0; i < n; ++i) f(i);
+  }
+}
+
+inline void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  const sunrealtype* yd = data(y);
+  sunrealtype* zd = data(z);
+  each(size(z), [&](sunindextype i) { zd[i] = a * xd[i] + b * yd[i]; });
+}
+inline void constant(sunrealtype c, N_Vector z) {
+  sunrealtype* zd = data(z);
+  each(size(z), [&](sunindextype i) { zd[i] = c; });
+}
+inline void prod(N_Vector x, N_Vector y, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  const sunrealtype* yd = data(y);
+  sunrealtype* zd = data(z);
+  each(size(z), [&](sunindextype i) { zd[i] = xd[i] * yd[i]; });
+}
+inline void div(N_Vector x, N_Vector y, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  const sunrealtype* yd = data(y);
+  sunrealtype* zd = data(z);
+  each(size(z), [&](sunindextype i) { zd[i] = xd[i] / yd[i]; });
+}
+inline void scale(sunrealtype c, N_Vector x, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  sunrealtype* zd = data(z);
+  each(size(z), [&](sunindextype i) { zd[i] = c * xd[i]; });
+}
+inline void abs(N_Vector x, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  sunrealtype* zd = data(z);
+  each(size(z), [&](sunindextype i) { zd[i] = std::fabs(xd[i]); });
+}
+inline void inv(N_Vector x, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  sunrealtype* zd = data(z);
+  each(size(z), [&](sunindextype i) { zd[i] = 1.0 / xd[i]; });
+}
+inline void add_const(N_Vector x, sunrealtype b, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  sunrealtype* zd = data(z);
+  each(size(z), [&](sunindextype i) { zd[i] = xd[i] + b; });
+}
+inline sunrealtype dot(N_Vector x, N_Vector y) {
+  const sunrealtype* xd = data(x);
+  const sunrealtype* yd = data(y);
+  sunrealtype s = 0;
+  each(size(x), [&](sunindextype i) { s += xd[i] * yd[i]; });
+  return s;
+}
+inline sunrealtype max_norm(N_Vector x) {
+  const sunrealtype* xd = data(x);
+  sunrealtype m = 0;
+  each(size(x), [&](sunindextype i) {
+    const sunrealtype a = std::fabs(xd[i]);
+    m = (a > m) ? a : m;
+  });
+  return m;
+}
+inline sunrealtype wsqr_sum(N_Vector x, N_Vector w) {
+  const sunrealtype* xd = data(x);
+  const sunrealtype* wd = data(w);
+  sunrealtype s = 0;
+  each(size(x), [&](sunindextype i) {
+    const sunrealtype p = xd[i] * wd[i];
+    s += p * p;
+  });
+  return s;
+}
+inline sunrealtype wrms_norm(N_Vector x, N_Vector w) {
+  return std::sqrt(wsqr_sum(x, w) / static_cast<sunrealtype>(size(x)));
+}
+inline sunrealtype min(N_Vector x) {
+  const sunrealtype* xd = data(x);
+  sunrealtype m = xd[0];
+  for (sunindextype i = 1, n = size(x); i < n; ++i) m = xd[i] < m ? xd[i] : m;
+  return m;
+}
+/// z = sum_k c[k] X[k] (CVODE's prediction and interpolation). z may be any of the X[k].
+inline int linear_combination(int nv, sunrealtype* c, N_Vector* X, N_Vector z) {
+  if (nv < 1) return -1;
+  sunrealtype* zd = data(z);
+  const sunindextype n = size(z);
+  bool z_is_later_input = false;
+  for (int k = 1; k < nv; ++k) z_is_later_input = z_is_later_input || X[k] == z;
+  if (z_is_later_input) {  // element by element: every input read before z(i) is written
+    for (sunindextype i = 0; i < n; ++i) {
+      sunrealtype s = c[0] * data(X[0])[i];
+      for (int k = 1; k < nv; ++k) s += c[k] * data(X[k])[i];
+      zd[i] = s;
+    }
+    return 0;
+  }
+  const sunrealtype* x0 = data(X[0]);  // X[0] may be z: it is read before it is overwritten
+  each(n, [&](sunindextype i) { zd[i] = c[0] * x0[i]; });
+  for (int k = 1; k < nv; ++k) {
+    const sunrealtype* xk = data(X[k]);
+    const sunrealtype ck = c[k];
+    each(n, [&](sunindextype i) { zd[i] += ck * xk[i]; });
+  }
+  return 0;
+}
+/// Z[k] = a[k] x + Y[k] (CVODE's Nordsieck array updates). Z[k] may be Y[k]; if some Z[k] is x
+/// itself, x is copied first.
+inline int scale_add_multi(int nv, sunrealtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+  if (nv < 1) return -1;
+  const sunindextype n = size(x);
+  for (int k = 0; k < nv; ++k) {
+    if (Z[k] == x) {  // rare: fall back to element by element
+      for (sunindextype i = 0; i < n; ++i) {
+        const sunrealtype xi = data(x)[i];
+        for (int j = 0; j < nv; ++j) data(Z[j])[i] = a[j] * xi + data(Y[j])[i];
+      }
+      return 0;
+    }
+  }
+  const sunrealtype* xd = data(x);
+  for (int k = 0; k < nv; ++k) {
+    const sunrealtype* yd = data(Y[k]);
+    sunrealtype* zd = data(Z[k]);
+    const sunrealtype ak = a[k];
+    each(n, [&](sunindextype i) { zd[i] = ak * xd[i] + yd[i]; });
+  }
+  return 0;
+}
+
+/// Installs the kernels above in v's ops table (clones made afterwards copy it).
+inline void install(N_Vector v) {
+  N_Vector_Ops ops = v->ops;
+  ops->nvlinearsum = linear_sum;
+  ops->nvconst = constant;
+  ops->nvprod = prod;
+  ops->nvdiv = div;
+  ops->nvscale = scale;
+  ops->nvabs = abs;
+  ops->nvinv = inv;
+  ops->nvaddconst = add_const;
+  ops->nvdotprod = dot;
+  ops->nvdotprodlocal = dot;
+  ops->nvmaxnorm = max_norm;
+  ops->nvmaxnormlocal = max_norm;
+  ops->nvwrmsnorm = wrms_norm;
+  ops->nvwsqrsumlocal = wsqr_sum;
+  ops->nvmin = min;
+  ops->nvminlocal = min;
+  ops->nvlinearcombination = linear_combination;
+  ops->nvscaleaddmulti = scale_add_multi;
+}
+
+}  // namespace smcmpc::sim::serial_kernels
