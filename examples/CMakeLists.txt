@@ -17,10 +17,8 @@ if(NOT SMCMPC_SIM_HAS_SIMULATOR)
   return()
 endif()
 
-find_package(CLI11 CONFIG REQUIRED)
-
 add_executable(smcmpc-fly smcmpc_fly.cpp)
-target_link_libraries(smcmpc-fly PRIVATE smcmpc::sim CLI11::CLI11)
+target_link_libraries(smcmpc-fly PRIVATE smcmpc::fly_cli)
 smcmpc_internal_target(smcmpc-fly)
 
 add_executable(smcmpc-hover 02_hover.cpp)

@@ -4,20 +4,20 @@
 //   smcmpc-fly --case helix                      # digital preset: sampled 1 kHz inner loop
 //   smcmpc-fly --case waypoints --preset paper   # continuous inner loop, the paper's sign rule
 //
-// Exit codes: 0 ok, 1 the run failed (integrator error, divergence), 2 bad flags or values, or
-// an output folder that cannot be written.
+// Exit codes (sim/fly_cli.hpp): 0 ok, 1 the run failed (integrator error, divergence, a write
+// error), 2 bad flags or values, or an output folder that cannot be written, 130 interrupted
+// (SIGINT or SIGTERM: the run stops at the next tick, the CSV keeps every row, the JSON says so).
+#include <signal.h>
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
-#include <cmath>
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
-#include <map>
 #include <memory>
-#include <optional>
 #include <string>
 
 #include "sim/cases.hpp"
+#include "sim/fly_cli.hpp"
 #include "sim/output.hpp"
 #include "sim/simulator.hpp"
 
@@ -26,38 +26,15 @@ namespace {
 using namespace smcmpc;
 using namespace smcmpc::sim;
 
-/// One line: ConfigError lists its issues on separate lines.
-std::string one_line(std::string s) {
-  for (std::size_t p; (p = s.find(":\n  ")) != std::string::npos;) s.replace(p, 4, ": ");
-  for (std::size_t p; (p = s.find("\n  ")) != std::string::npos;) s.replace(p, 3, "; ");
-  for (auto& c : s) c = (c == '\n') ? ' ' : c;
-  return s;
-}
-
-/// "must be > 0" without CLI11's long printed range.
-CLI::Validator number_check(bool allow_zero) {
-  return CLI::Validator(
-      [allow_zero](std::string& s) -> std::string {
-        double v = 0;
-        try {
-          std::size_t used = 0;
-          v = std::stod(s, &used);
-          if (used != s.size()) return "not a number: " + s;
-        } catch (const std::exception&) {
-          return "not a number: " + s;
-        }
-        if (!std::isfinite(v) || (allow_zero ? v < 0 : v <= 0)) {
-          return std::string(allow_zero ? "must be >= 0" : "must be > 0") + ", got " + s;
-        }
-        return std::string();
-      },
-      allow_zero ? "NONNEGATIVE" : "POSITIVE");
-}
-
 int usage_error(const std::string& msg) {
   std::fprintf(stderr, "smcmpc-fly: %s (see --help)\n", one_line(msg).c_str());
-  return 2;
+  return kFlyUsage;
 }
+
+/// Set by SIGINT / SIGTERM; the simulator polls it once per tick (SimSettings::stop_request).
+std::atomic<bool> g_stop_request{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+extern "C" void on_interrupt(int /*signal*/) { g_stop_request.store(true); }
 
 /// Forwards ticks to the CSV logger and shows progress.
 class Progress final : public TickObserver {
@@ -91,128 +68,24 @@ class Progress final : public TickObserver {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{
-      "Fly one of the paper's two cases with the integrated SMC-MPC controller (inner SMC, outer "
-      "MPC) on a CVODE-integrated 12-state plant. Prints the IAE table beside the paper's; with "
-      "--out writes <case>.csv (one row per inner tick) and <case>.json (summary).",
-      "smcmpc-fly"};
-  std::string case_name = "helix", preset_name = "digital", inner_name, integrator_name;
-  std::optional<double> inner_rate, outer_rate, duration, jr, rtol, atol, rk4_step;
-  bool no_disturbance = false, quiet = false, restart_each = false;
-  std::string out_dir;
-  int log_every = 1, max_order = 0;
-  long max_steps = 0;
-  app.add_option("--case", case_name,
-                 "helix (Case I, Eqs. (67)-(69), 60 s) or waypoints (Case II, Eqs. (70)-(72), "
-                 "80 s); ERRATA E6")
-      ->check(CLI::IsMember({"helix", "waypoints"}))
-      ->capture_default_str();
-  app.add_option("--preset", preset_name,
-                 "digital: sampled inner loop at the inner rate with the library's stable sampled "
-                 "SMC setting and the exact attitude inversion (ControllerConfig::digital()). "
-                 "paper: continuous inner loop (SMC inside the integrator) with the paper's "
-                 "arctan law and sign rule (ControllerConfig::paper()); ERRATA E9, E10")
-      ->check(CLI::IsMember({"digital", "paper"}))
-      ->capture_default_str();
-  app.add_option("--inner", inner_name,
-                 "override the inner-loop mode: sampled (SMC once per tick, rotor speeds held) or "
-                 "continuous (SMC evaluated in the right-hand side, MPC sampled). --preset paper "
-                 "--inner sampled is the plain sampled paper law, which chatters at 1 kHz (E9)")
-      ->check(CLI::IsMember({"sampled", "continuous"}));
-  app.add_option("--inner-rate", inner_rate, "inner (SMC) rate [Hz], default 1000")
-      ->check(number_check(false));
-  app.add_option("--outer-rate", outer_rate,
-                 "outer (MPC) rate [Hz], default 100; inner/outer must be an integer. The MPC's "
-                 "model step Delta t follows (1 / rate)")
-      ->check(number_check(false));
-  app.add_option("--duration", duration, "flight time [s], default the case's (60 / 80)")
-      ->check(number_check(false));
-  app.add_option("--jr", jr, "rotor inertia J_r [kg m^2], default 6e-5 (ERRATA E4)")
-      ->check(number_check(true));
-  app.add_flag("--no-disturbance", no_disturbance,
-               "fly without the disturbance of Eqs. (65)-(66) (on from 20 s by default)");
-  app.add_option("--rtol", rtol, "CVODE relative tolerance, default 1e-6")
-      ->check(number_check(false));
-  app.add_option("--atol", atol, "CVODE absolute tolerance (every state), default 1e-9")
-      ->check(number_check(false));
-  app.add_option("--integrator", integrator_name,
-                 "cvode-adams (default: Adams + fixed point), cvode-bdf (BDF + dense Newton) or "
-                 "rk4 (fixed step, see --rk4-step)")
-      ->check(CLI::IsMember({"cvode-adams", "cvode-bdf", "rk4"}));
-  app.add_option("--max-steps", max_steps,
-                 "CVODE's internal step limit per tick (mxstep), default 20000")
-      ->check(CLI::Range(1L, 100000000L));
-  app.add_option("--max-order", max_order, "CVODE's largest order (0: its default)")
-      ->check(CLI::Range(0, 12));
-  app.add_option("--rk4-step", rk4_step, "RK4 step bound [s], default 1e-4")
-      ->check(number_check(false));
-  app.add_flag("--restart-at-input-jumps", restart_each,
-               "CVodeReInit at every tick (sampled) or outer step (continuous), not only at the "
-               "trajectory's breakpoints and the disturbance onset");
-  app.add_option("--out", out_dir,
-                 "folder for <case>.csv and <case>.json (created if missing); without it nothing "
-                 "is written");
-  app.add_option("--log-every", log_every, "write every n-th tick to the CSV, default 1")
-      ->check(CLI::Range(1, 1000000));
-  app.add_flag("--quiet", quiet, "no progress line");
-
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    return usage_error(e.what());
+  FlyOptions opt;
+  const FlyParse parsed = parse_fly_args(argc, argv, opt);
+  if (!parsed.run) {
+    std::fprintf(parsed.exit_code == kFlyOk ? stdout : stderr, "%s\n", parsed.text.c_str());
+    return parsed.exit_code;
   }
-
-  PaperCase pc = PaperCase::kHelix;
-  Preset preset = Preset::kDigital;
-  parse_paper_case(case_name, pc);
-  parse_preset(preset_name, preset);
+  const PaperCase pc = opt.paper_case;
   const PaperCaseInfo& info_case = paper_case(pc);
-
-  std::unique_ptr<Trajectory<double>> traj;
+  const FlightSetup& setup = opt.setup;
+  SimSettings& settings = opt.settings;
+  const std::unique_ptr<Trajectory<double>> traj = make_trajectory(pc);
   std::unique_ptr<DisturbanceProfile<double>> dist;
-  FlightSetup setup = make_setup(preset);
-  SimSettings settings;
-  try {
-    if (inner_rate) set_inner_rate(setup.cfg, *inner_rate);
-    if (outer_rate) {
-      setup.cfg.outer_rate_hz = *outer_rate;
-      setup.cfg.mpc.dt_s = 1.0 / *outer_rate;  // the MPC's model step is its sample time
-    }
-    const double ratio = setup.cfg.inner_rate_hz / setup.cfg.outer_rate_hz;
-    if (!(ratio >= 1.0) || std::abs(ratio - std::round(ratio)) > 1e-9) {
-      return usage_error("--inner-rate / --outer-rate must be a whole number >= 1, got " +
-                         std::to_string(ratio));
-    }
-    if (!inner_name.empty()) {
-      set_inner_mode(setup, inner_name == "sampled" ? InnerMode::kSampled : InnerMode::kContinuous);
-    }
-    if (jr) setup.cfg.quad.Jr_kgm2 = *jr;
-    if (rtol) settings.integrator.rtol = *rtol;
-    if (atol) settings.integrator.atol = *atol;
-    if (rk4_step) settings.integrator.rk4_step_s = *rk4_step;
-    settings.integrator.max_order = max_order;
-    if (max_steps > 0) settings.integrator.max_steps = max_steps;
-    if (integrator_name == "cvode-bdf") settings.integrator.kind = IntegratorKind::kCvodeBdf;
-    if (integrator_name == "rk4") settings.integrator.kind = IntegratorKind::kRk4;
-    settings.inner_mode = setup.inner_mode;
-    settings.restart_on_input_jumps = restart_each;
-    settings.duration_s = duration ? *duration : info_case.duration_s;
-    settings.profile = true;
-    throw_if_invalid(settings.check());
-    traj = make_trajectory(pc);
-    if (no_disturbance) {
-      dist = std::make_unique<NoDisturbance<double>>();
-    } else {
-      dist = std::make_unique<PaperDisturbance<double>>();
-    }
-    ControllerD probe(setup.cfg);  // rejects bad values now, with the field's name
-  } catch (const std::exception& e) {
-    return usage_error(e.what());
+  if (opt.disturbance) {
+    dist = std::make_unique<PaperDisturbance<double>>();
+  } else {
+    dist = std::make_unique<NoDisturbance<double>>();
   }
+  const std::string& out_dir = opt.out_dir;
 
   // Output files: a folder that cannot be written is a usage error (exit 2), found before flying.
   std::unique_ptr<CsvTickLogger> csv;
@@ -223,7 +96,7 @@ int main(int argc, char** argv) {
     csv_path = (std::filesystem::path(out_dir) / (std::string(info_case.name) + ".csv")).string();
     json_path = (std::filesystem::path(out_dir) / (std::string(info_case.name) + ".json")).string();
     try {
-      csv = std::make_unique<CsvTickLogger>(csv_path, log_every);
+      csv = std::make_unique<CsvTickLogger>(csv_path, opt.log_every);
       std::FILE* probe = std::fopen(json_path.c_str(), "w");
       if (probe == nullptr) throw std::runtime_error("cannot write " + json_path);
       std::fclose(probe);
@@ -232,30 +105,36 @@ int main(int argc, char** argv) {
     }
   }
 
-  const std::string label =
-      std::string(info_case.name) + "/" + to_string(preset) + "/" + to_string(setup.inner_mode);
-  Progress progress(csv.get(), label, settings.duration_s, setup.cfg.inner_rate_hz, !quiet);
+  const std::string label = std::string(info_case.name) + "/" + opt.preset_label() + "/" +
+                            to_string(setup.inner_mode);
+  Progress progress(csv.get(), label, settings.duration_s, setup.cfg.inner_rate_hz, !opt.quiet);
+  // Ctrl-C ends the run at the next tick; the CSV is flushed and the JSON written as usual.
+  struct sigaction sa {};
+  sa.sa_handler = on_interrupt;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  settings.stop_request = &g_stop_request;
   RunResult res;
   try {
     res = simulate(setup.cfg, *traj, *dist, settings, &progress);
   } catch (const std::exception& e) {  // configuration rejected late, or an output write error
     std::fprintf(stderr, "smcmpc-fly: run failed: %s\n", one_line(e.what()).c_str());
-    return 1;
+    return kFlyRunFailed;
   }
 
   RunInfo info;
   info.case_name = info_case.name;
-  info.preset = (preset == Preset::kPaper && setup.inner_mode == InnerMode::kSampled)
-                    ? "paper-sampled"
-                    : to_string(preset);
+  info.preset = opt.preset_label();
   info.inner_mode = setup.inner_mode;
   info.inner_rate_hz = setup.cfg.inner_rate_hz;
   info.outer_rate_hz = setup.cfg.outer_rate_hz;
   info.duration_s = settings.duration_s;
-  info.disturbance = !no_disturbance;
+  info.disturbance = opt.disturbance;
   info.Jr_kgm2 = setup.cfg.quad.Jr_kgm2;
   info.integrator = settings.integrator;
-  info.restart_on_input_jumps = restart_each;
+  info.restart_on_input_jumps = settings.restart_on_input_jumps ||
+                                settings.integrator.kind == IntegratorKind::kCvodeBdf;
   info.paper_iae = info_case.paper_iae;
   info.paper_table = info_case.table;
   info.u_min = setup.cfg.mpc.u_min;
@@ -266,8 +145,8 @@ int main(int argc, char** argv) {
     try {
       write_summary_json(json_path, info, res);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "smcmpc-fly: %s\n", e.what());
-      return 1;
+      std::fprintf(stderr, "smcmpc-fly: %s\n", one_line(e.what()).c_str());
+      return kFlyRunFailed;
     }
   }
 
@@ -294,8 +173,9 @@ int main(int argc, char** argv) {
   }
   if (!csv_path.empty()) std::printf("  wrote %s and %s\n", csv_path.c_str(), json_path.c_str());
   if (!res.ok) {
-    std::fprintf(stderr, "smcmpc-fly: run failed: %s\n", res.error.c_str());
-    return 1;
+    std::fprintf(stderr, "smcmpc-fly: %s: %s\n", res.interrupted ? "interrupted" : "run failed",
+                 one_line(res.error).c_str());
+    return res.interrupted ? kFlyInterrupted : kFlyRunFailed;
   }
-  return 0;
+  return kFlyOk;
 }

@@ -26,3 +26,15 @@ if(SMCMPC_SIM_HAS_SIMULATOR)
 endif()
 set_target_properties(smcmpc_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
 smcmpc_internal_target(smcmpc_sim)
+# The plant derivative (sin and cos of each Euler angle) is most of a right-hand side: without
+# errno, Clang fuses each sin/cos pair into one sincos call and inlines sqrt. Harness only: the
+# headers are compiled with whatever flags a user chooses.
+target_compile_options(smcmpc_sim PRIVATE -fno-math-errno)
+
+# smcmpc-fly's command-line parser (sim/fly_cli.hpp): a library of its own so that the binary,
+# its tests and the argument fuzzer (tests/fuzz/fuzz_cli.cpp) share it. CLI11 stays private.
+find_package(CLI11 CONFIG REQUIRED)
+add_library(smcmpc_fly_cli STATIC sim/fly_cli.cpp)
+add_library(smcmpc::fly_cli ALIAS smcmpc_fly_cli)
+target_link_libraries(smcmpc_fly_cli PUBLIC smcmpc::sim PRIVATE CLI11::CLI11)
+smcmpc_internal_target(smcmpc_fly_cli)

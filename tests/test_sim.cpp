@@ -2,8 +2,10 @@
 // the CSV writer; and, when the controller is present, short closed-loop runs of the scheduler.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -391,6 +393,95 @@ TEST(SimRun, RestartsExactlyAtBreakpointsAndOnset) {
   EXPECT_EQ(r2.stats.integrator.restarts, 12700 + 2);
   // Same flight either way (the restart policy changes only integration error, ~1e-2 here).
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(r2.iae[i], r.iae[i], 2e-2 * r.iae[i] + 1e-9);
+}
+
+TEST(SimRun, InlinedVectorKernelsAgreeWithTheLibrarys) {
+  // src/sim/serial_kernels.hpp replaces libsundials' serial N_Vector kernels with the same
+  // operations. Rounding differs in the last bits, which can flip a step-size decision, so
+  // the two runs agree to the integration error, not bit for bit: at rtol 1e-6 to ~1e-6, and
+  // ever closer as the tolerance tightens.
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  const WaypointTrajectory<double> traj;
+  const PaperDisturbance<double> dist(1.0);  // on from 1 s: the disturbance path runs too
+  for (IntegratorKind kind : {IntegratorKind::kCvodeAdams, IntegratorKind::kCvodeBdf}) {
+    for (double rtol : {1e-6, 1e-8}) {
+      SCOPED_TRACE(std::string(to_string(kind)) + " rtol " + std::to_string(rtol));
+      SimSettings s;
+      s.duration_s = 2.0;
+      s.integrator.kind = kind;
+      s.integrator.rtol = rtol;
+      s.integrator.atol = 1e-3 * rtol;
+      const RunResult fast = simulate(setup.cfg, traj, dist, s);
+      s.integrator.fast_vector_kernels = false;
+      const RunResult lib = simulate(setup.cfg, traj, dist, s);
+      ASSERT_TRUE(fast.ok && lib.ok) << fast.error << lib.error;
+      EXPECT_NEAR(double(fast.stats.integrator.steps), double(lib.stats.integrator.steps),
+                  0.01 * double(lib.stats.integrator.steps));
+      EXPECT_GT(lib.stats.integrator.steps, 2000);  // at least one step per tick
+      EXPECT_MATRIX_NEAR(fast.final_state, lib.final_state, 10 * rtol);
+      for (int i = 0; i < 6; ++i) EXPECT_NEAR(fast.iae[i], lib.iae[i], 10 * rtol * lib.iae[i]);
+    }
+  }
+}
+
+TEST(SimRun, StopRequestEndsTheRunAtATickAndFinishesTheObserver) {
+  // What smcmpc-fly's SIGINT handler does: the flag is read once per tick.
+  class StopAfter final : public TickObserver {
+   public:
+    explicit StopAfter(std::atomic<bool>& flag) : flag_(flag) {}
+    void on_tick(const TickRecord& r) override {
+      ++rows;
+      if (r.tick == 123) flag_.store(true);
+    }
+    void on_finish() override { ++finished; }
+    long rows = 0;
+    int finished = 0;
+
+   private:
+    std::atomic<bool>& flag_;
+  };
+  std::atomic<bool> stop{false};
+  StopAfter obs(stop);
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  const HelixTrajectory<double> traj;
+  const NoDisturbance<double> dist;
+  SimSettings s;
+  s.duration_s = 5.0;
+  s.stop_request = &stop;
+  const RunResult r = simulate(setup.cfg, traj, dist, s, &obs);
+  EXPECT_FALSE(r.ok);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.stats.ticks, 124);
+  EXPECT_EQ(obs.rows, 124);
+  EXPECT_EQ(obs.finished, 1);
+  EXPECT_NE(r.error.find("interrupted at t = 0.124"), std::string::npos) << r.error;
+}
+
+TEST(SimRun, ObserverFailureEndsTheRunWithItsMessage) {
+  // A log that cannot be written (a full disk) stops the run; it is reported, not thrown.
+  class FailsAt final : public TickObserver {
+   public:
+    void on_tick(const TickRecord& r) override {
+      if (r.tick == 50) throw std::runtime_error("write error on log.csv: No space left on device");
+      ++rows;
+    }
+    void on_finish() override { ++finished; }
+    long rows = 0;
+    int finished = 0;
+  };
+  FailsAt obs;
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  const HelixTrajectory<double> traj;
+  const NoDisturbance<double> dist;
+  SimSettings s;
+  s.duration_s = 1.0;
+  const RunResult r = simulate(setup.cfg, traj, dist, s, &obs);
+  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.interrupted);
+  EXPECT_EQ(obs.rows, 50);
+  EXPECT_EQ(obs.finished, 1);
+  EXPECT_NE(r.error.find("No space left on device"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("t = 0.050"), std::string::npos) << r.error;
 }
 
 TEST(SimRun, FailingRunKeepsEveryRowAndNamesFlagAndTime) {

@@ -77,6 +77,7 @@ nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
   j["preset"] = info.preset;
   j["ok"] = r.ok;
   j["error"] = r.error;
+  j["interrupted"] = r.interrupted;
   json iae = json::object();
   for (int i = 0; i < 6; ++i) iae[kIaeNames[i]] = r.iae[i];
   j["iae"] = iae;

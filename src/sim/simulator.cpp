@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <limits>
 #include <vector>
 
@@ -99,6 +100,10 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
   const long ticks = static_cast<long>(std::floor(duration_s * rate_hz + 1e-6));
   const bool continuous = settings.inner_mode == InnerMode::kContinuous;
   const bool profile = settings.profile;
+  // BDF's error test cannot step across the jump of the ZOH input at tight tolerances (at
+  // rtol <= 1e-8 it fails at the first ticks, h -> 1e-10): BDF always restarts at input jumps.
+  const bool restart_at_input_jumps =
+      settings.restart_on_input_jumps || settings.integrator.kind == IntegratorKind::kCvodeBdf;
   constexpr double kTimeEps = 1e-9;  // [s] a discontinuity this close to a tick is on it
 
   // Every time where the right-hand side may jump, inside (0, duration].
@@ -132,6 +137,14 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
   try {
     for (long k = 0; k < ticks; ++k) {
       const double t = static_cast<double>(k) / rate_hz;  // from the tick counter
+      if (settings.stop_request != nullptr &&
+          settings.stop_request->load(std::memory_order_relaxed)) {
+        res.ok = false;
+        res.interrupted = true;
+        res.error = "interrupted at t = " + fmt_time(t) + " s after " + std::to_string(k) +
+                    " ticks";
+        break;
+      }
       bool restart = false;
       if (profile) tp = Clock::now();
       Status status = Status::kOk;
@@ -141,12 +154,12 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
         // The rotor speeds jump here. CVODE always stops exactly at the tick; it restarts
         // (CVodeReInit, back to order 1) only if asked: its error test sees the jump anyway, and
         // restarting every tick costs more steps and accuracy (docs/sim.md).
-        restart = (k == 0) || settings.restart_on_input_jumps;
+        restart = (k == 0) || restart_at_input_jumps;
       } else {
         const bool due = (k % ratio == 0);
         if (due) {
           status = ctrl.outer_step(t, x, traj);  // MPC: new phi_r, theta_r from here on
-          restart = (k == 0) || settings.restart_on_input_jumps;  // the RHS jumps with them
+          restart = (k == 0) || restart_at_input_jumps;  // the RHS jumps with them
         }
         const Status outer_status = status;
         status = worst(status, ctrl.inner(t, x, traj, rec.ctrl));
@@ -194,7 +207,13 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
         rec.status = status;
         rec.rotor_thrust_N = b * rec.ctrl.omega_rad_s.cwiseProduct(rec.ctrl.omega_rad_s);
         dist.evaluate(t, rec.dist_force_N, rec.dist_torque_Nm);
-        observer->on_tick(rec);
+        try {
+          observer->on_tick(rec);
+        } catch (const std::exception& e) {  // e.g. the log's disk is full: stop, say why
+          res.ok = false;
+          res.error = std::string("at t = ") + fmt_time(t) + " s: " + e.what();
+          break;
+        }
         if (profile) st.observer_time_s += seconds_since(tp);
       }
 
@@ -250,7 +269,14 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
   st.qp_iterations_mean = st.mpc_steps > 0 ? double(qp_sum) / double(st.mpc_steps) : 0.0;
   st.rotor_saturation_fraction = st.ticks > 0 ? double(st.saturated_ticks) / double(st.ticks) : 0.0;
   res.final_state = x;
-  if (observer != nullptr) observer->on_finish();
+  if (observer != nullptr) {
+    try {
+      observer->on_finish();
+    } catch (const std::exception& e) {  // the final flush failed: the run's output is not whole
+      res.error = res.ok ? std::string(e.what()) : res.error + "; " + e.what();
+      res.ok = false;
+    }
+  }
   return res;
 }
 

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <string>
 
 #include "sim/integrator.hpp"
@@ -38,9 +39,15 @@ struct SimSettings {
   /// sampled mode, every outer step in continuous mode. Off by default: the integrator stops
   /// exactly there either way, and CVODE's error test handles the jump at lower cost and with
   /// a smaller global error than an order-1 restart every millisecond (see docs/sim.md).
-  /// Trajectory breakpoints and disturbance discontinuities always restart.
+  /// Trajectory breakpoints and disturbance discontinuities always restart, and so does every
+  /// input jump with IntegratorKind::kCvodeBdf (its error test fails at the jump at tight
+  /// tolerances: at rtol <= 1e-8 the step shrinks to ~1e-10 s and the run fails).
   bool restart_on_input_jumps = false;
   double divergence_limit_m = 1e3;  ///< |position| beyond this ends the run as failed
+  /// Checked once per tick: when it reads true the run stops before the next tick, reports
+  /// interrupted = true, and the observer's on_finish() still runs (a SIGINT handler may set
+  /// it: std::atomic<bool> is lock-free here, so setting it is async-signal-safe).
+  const std::atomic<bool>* stop_request = nullptr;
   ConfigIssues check(const std::string& prefix = "sim") const;
 };
 
@@ -94,15 +101,17 @@ struct RunStats {
 
 struct RunResult {
   bool ok = false;
-  std::string error;  ///< why the run failed (empty if ok)
+  bool interrupted = false;  ///< stopped by SimSettings::stop_request (ok is false)
+  std::string error;         ///< why the run failed (empty if ok)
   Iae iae{};
   RunStats stats;
   StateD final_state = StateD::Zero();
 };
 
 /// Flies `traj` under `dist` with a Controller built from `cfg`. Throws ConfigError for bad
-/// configuration; a failure during the run is reported in RunResult (ok = false, error), after
-/// `observer` has seen every completed tick.
+/// configuration; a failure during the run (integrator error, divergence, an exception from
+/// the observer such as a log write error, an interrupt) is reported in RunResult (ok = false,
+/// error) after `observer` has seen every completed tick and its on_finish() has run.
 RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
                    const DisturbanceProfile<double>& dist, const SimSettings& settings,
                    TickObserver* observer = nullptr);
