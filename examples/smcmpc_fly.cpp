@@ -173,7 +173,8 @@ int main(int argc, char** argv) {
   }
   if (!csv_path.empty()) std::printf("  wrote %s and %s\n", csv_path.c_str(), json_path.c_str());
   if (!res.ok) {
-    std::fprintf(stderr, "smcmpc-fly: %s: %s\n", res.interrupted ? "interrupted" : "run failed",
+    // "interrupted at t = ..." says what happened by itself; other failures get a prefix.
+    std::fprintf(stderr, "smcmpc-fly: %s%s\n", res.interrupted ? "" : "run failed: ",
                  one_line(res.error).c_str());
     return res.interrupted ? kFlyInterrupted : kFlyRunFailed;
   }

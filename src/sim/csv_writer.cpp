@@ -20,17 +20,25 @@ CsvWriter::CsvWriter(const std::string& path, int significant_digits)
 
 CsvWriter::~CsvWriter() {
   if (file_ != nullptr) {
-    if (used_ > 0) std::fwrite(buf_.get(), 1, used_, file_);
+    if (used_ > 0 && !failed_) std::fwrite(buf_.get(), 1, used_, file_);
     std::fclose(file_);
   }
 }
 
 void CsvWriter::reserve(std::size_t n) {
-  if (used_ + n > kBufSize) {
-    if (std::fwrite(buf_.get(), 1, used_, file_) != used_) {
-      throw std::runtime_error("write error on " + path_ + ": " + std::strerror(errno));
-    }
+  if (used_ + n > kBufSize) write_out();
+}
+
+void CsvWriter::write_out() {
+  if (failed_) {  // reported once already; the rest of the output is lost
     used_ = 0;
+    return;
+  }
+  const std::size_t n = used_;
+  used_ = 0;
+  if (std::fwrite(buf_.get(), 1, n, file_) != n || std::fflush(file_) != 0) {
+    failed_ = true;
+    throw std::runtime_error("write error on " + path_ + ": " + std::strerror(errno));
   }
 }
 
@@ -106,11 +114,6 @@ void CsvWriter::end_row() {
   ++rows_;
 }
 
-void CsvWriter::flush() {
-  reserve(kBufSize);  // forces the buffer out
-  if (std::fflush(file_) != 0) {
-    throw std::runtime_error("write error on " + path_ + ": " + std::strerror(errno));
-  }
-}
+void CsvWriter::flush() { write_out(); }
 
 }  // namespace smcmpc::sim

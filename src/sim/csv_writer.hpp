@@ -27,7 +27,10 @@ class CsvWriter {
   void field(long v);
   void field(const char* s);
   void end_row();
-  /// Writes the buffer to the file and fflush()es it. Throws on a write error.
+  /// Writes the buffer to the file and fflush()es it. Throws std::runtime_error naming the path
+  /// and errno's text on a write error (a full disk: "No space left on device"); the error is
+  /// thrown once, and later output is dropped, so a destructor or a final flush does not
+  /// report it again.
   void flush();
   const std::string& path() const noexcept { return path_; }
   long rows() const noexcept { return rows_; }
@@ -35,6 +38,7 @@ class CsvWriter {
  private:
   void sep();
   void reserve(std::size_t n);
+  void write_out();
   std::string path_;
   std::FILE* file_ = nullptr;
   std::unique_ptr<char[]> buf_;
@@ -42,6 +46,7 @@ class CsvWriter {
   bool row_start_ = true;
   int digits_;
   long rows_ = 0;
+  bool failed_ = false;
 };
 
 }  // namespace smcmpc::sim

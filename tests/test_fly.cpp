@@ -1,0 +1,362 @@
+// smcmpc-fly (examples/smcmpc_fly.cpp, src/sim/fly_cli.hpp): the parser in process, and the
+// real binary as a child process for its exit codes, messages and files, including the
+// failures of issue #8: an unwritable folder, a full disk, a CVODE failure and SIGINT.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "sim/fly_cli.hpp"
+
+#ifndef SMCMPC_FLY_EXE
+#error "SMCMPC_FLY_EXE (the smcmpc-fly binary) must be defined by the build"
+#endif
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace smcmpc;
+using namespace smcmpc::sim;
+
+// ----------------------------------------------------------------------------------------------
+// The parser, in process.
+
+FlyParse parse(std::vector<std::string> args, FlyOptions& out) {
+  args.insert(args.begin(), "smcmpc-fly");
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  return parse_fly_args(static_cast<int>(argv.size()), argv.data(), out);
+}
+
+TEST(FlyCli, DefaultsAreTheDigitalHelix) {
+  FlyOptions o;
+  const FlyParse p = parse({}, o);
+  ASSERT_TRUE(p.run) << p.text;
+  EXPECT_EQ(o.paper_case, PaperCase::kHelix);
+  EXPECT_EQ(o.preset_label(), "digital");
+  EXPECT_EQ(o.settings.inner_mode, InnerMode::kSampled);
+  EXPECT_DOUBLE_EQ(o.settings.duration_s, 60.0);  // ERRATA E6
+  EXPECT_EQ(o.settings.integrator.kind, IntegratorKind::kCvodeAdams);
+  EXPECT_TRUE(o.disturbance);
+  EXPECT_TRUE(o.out_dir.empty());
+}
+
+TEST(FlyCli, ParsesOverrides) {
+  FlyOptions o;
+  const FlyParse p =
+      parse({"--case", "waypoints", "--preset", "paper", "--inner", "sampled", "--inner-rate",
+             "2000", "--outer-rate", "50", "--duration", "3.5", "--jr", "0", "--no-disturbance",
+             "--rtol", "1e-8", "--atol", "1e-11", "--integrator", "cvode-bdf", "--max-order", "3",
+             "--out", "some/dir", "--log-every", "10", "--quiet"},
+            o);
+  ASSERT_TRUE(p.run) << p.text;
+  EXPECT_EQ(o.paper_case, PaperCase::kWaypoints);
+  EXPECT_EQ(o.preset_label(), "paper-sampled");
+  EXPECT_EQ(o.settings.inner_mode, InnerMode::kSampled);
+  EXPECT_DOUBLE_EQ(o.setup.cfg.inner_rate_hz, 2000.0);
+  EXPECT_DOUBLE_EQ(o.setup.cfg.outer_rate_hz, 50.0);
+  EXPECT_DOUBLE_EQ(o.setup.cfg.mpc.dt_s, 0.02);  // the MPC step follows the outer rate
+  EXPECT_DOUBLE_EQ(o.setup.cfg.smc_options.period_s, 1.0 / 2000.0);
+  EXPECT_DOUBLE_EQ(o.settings.duration_s, 3.5);
+  EXPECT_DOUBLE_EQ(o.setup.cfg.quad.Jr_kgm2, 0.0);
+  EXPECT_FALSE(o.disturbance);
+  EXPECT_DOUBLE_EQ(o.settings.integrator.rtol, 1e-8);
+  EXPECT_DOUBLE_EQ(o.settings.integrator.atol, 1e-11);
+  EXPECT_EQ(o.settings.integrator.kind, IntegratorKind::kCvodeBdf);
+  EXPECT_EQ(o.settings.integrator.max_order, 3);
+  EXPECT_EQ(o.out_dir, "some/dir");
+  EXPECT_EQ(o.log_every, 10);
+  EXPECT_TRUE(o.quiet);
+}
+
+TEST(FlyCli, HelpIsTextWithExitZero) {
+  FlyOptions o;
+  const FlyParse p = parse({"--help"}, o);
+  EXPECT_FALSE(p.run);
+  EXPECT_EQ(p.exit_code, kFlyOk);
+  EXPECT_NE(p.text.find("--case"), std::string::npos);
+  EXPECT_NE(p.text.find("Exit codes"), std::string::npos);
+}
+
+TEST(FlyCli, RejectsBadValuesByName) {
+  struct Bad {
+    std::vector<std::string> args;
+    const char* says;  // a fragment the one-line message must contain
+  };
+  const std::vector<Bad> cases = {
+      {{"--bogus"}, "--bogus"},
+      {{"--case", "spiral"}, "--case"},
+      {{"--preset", "fast"}, "--preset"},
+      {{"--rtol", "-1"}, "must be > 0"},
+      {{"--rtol", "nan"}, "must be > 0"},
+      {{"--atol", "inf"}, "must be > 0"},
+      {{"--duration", "12abc"}, "not a number"},
+      {{"--jr", "-1e-5"}, "must be >= 0"},
+      {{"--inner-rate", "1000", "--outer-rate", "300"}, "whole number"},
+      {{"--inner-rate", "50"}, "whole number"},  // below the 100 Hz outer rate
+      {{"--rtol", "1e-300"}, "rtol"},            // ConfigError names the field
+      {{"--duration", "1e300"}, "ticks"},        // unbounded work
+      {{"--max-order", "13"}, "--max-order"},
+      {{"--log-every", "0"}, "--log-every"},
+      {{"--case"}, "--case"},                    // missing value
+  };
+  for (const Bad& b : cases) {
+    FlyOptions o;
+    const FlyParse p = parse(b.args, o);
+    std::string joined;
+    for (const auto& a : b.args) joined += a + " ";
+    EXPECT_FALSE(p.run) << joined;
+    EXPECT_EQ(p.exit_code, kFlyUsage) << joined;
+    EXPECT_EQ(p.text.find('\n'), std::string::npos) << "not one line: " << p.text;
+    EXPECT_EQ(p.text.rfind("smcmpc-fly: ", 0), 0u) << p.text;
+    EXPECT_NE(p.text.find(b.says), std::string::npos) << joined << "-> " << p.text;
+  }
+}
+
+// ----------------------------------------------------------------------------------------------
+// The binary, as a child process.
+
+struct Proc {
+  int exit_code = -1;  ///< -1 if it did not exit normally
+  int term_signal = 0;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// A fresh folder under the test temp dir.
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::path(::testing::TempDir()) / ("smcmpc_fly_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+struct Launch {
+  std::vector<std::string> args;
+  rlim_t file_size_limit = RLIM_INFINITY;  ///< RLIMIT_FSIZE for the child [bytes]
+};
+
+/// Starts smcmpc-fly with stdout/stderr to files in `dir`; returns the pid.
+pid_t start(const Launch& l, const fs::path& dir) {
+  const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fo < 0 || fe < 0) _exit(127);
+    dup2(fo, 1);
+    dup2(fe, 2);
+    if (l.file_size_limit != RLIM_INFINITY) {
+      const rlimit lim{l.file_size_limit, l.file_size_limit};
+      setrlimit(RLIMIT_FSIZE, &lim);
+      signal(SIGXFSZ, SIG_IGN);  // writes past the limit fail with EFBIG instead of killing
+    }
+    std::vector<char*> argv;
+    static std::string exe = SMCMPC_FLY_EXE;
+    argv.push_back(exe.data());
+    std::vector<std::string> args = l.args;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(exe.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+Proc finish(pid_t pid, const fs::path& dir) {
+  Proc p;
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (WIFEXITED(status)) p.exit_code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) p.term_signal = WTERMSIG(status);
+  p.out = slurp(dir / "stdout.txt");
+  p.err = slurp(dir / "stderr.txt");
+  return p;
+}
+
+Proc fly(const Launch& l, const fs::path& dir) { return finish(start(l, dir), dir); }
+
+long count_lines(const std::string& s) { return std::count(s.begin(), s.end(), '\n'); }
+
+/// The CSV's data rows: every complete line after the header (a write that failed mid-row can
+/// leave a partial last line; it is not counted).
+long data_rows(const std::string& csv) { return std::max(0L, count_lines(csv) - 1); }
+
+/// The stderr of a failing run is exactly one line.
+void expect_one_line(const std::string& err) {
+  EXPECT_EQ(count_lines(err), 1) << err;
+  EXPECT_EQ(err.rfind("smcmpc-fly: ", 0), 0u) << err;
+}
+
+TEST(FlyBinary, HelpExitsZero) {
+  const fs::path d = scratch("help");
+  const Proc p = fly({{"--help"}}, d);
+  EXPECT_EQ(p.exit_code, 0);
+  EXPECT_NE(p.out.find("--preset"), std::string::npos);
+  EXPECT_TRUE(p.err.empty()) << p.err;
+}
+
+TEST(FlyBinary, BadFlagsAndValuesExitTwoWithOneLine) {
+  const fs::path d = scratch("bad");
+  const std::vector<std::vector<std::string>> bad = {
+      {"--bogus"},
+      {"--rtol", "-1"},
+      {"--rtol", "nan"},
+      {"--duration", "inf"},
+      {"--case", "spiral"},
+      {"--inner-rate", "1000", "--outer-rate", "300"},
+      {"--rtol", "1e-300"},  // a ConfigError from the settings' check, on one line
+  };
+  for (const auto& args : bad) {
+    const Proc p = fly({args}, d);
+    EXPECT_EQ(p.exit_code, 2) << args[0];
+    expect_one_line(p.err);
+    EXPECT_TRUE(p.out.empty()) << p.out;
+  }
+}
+
+TEST(FlyBinary, UnwritableOutputFolderExitsTwo) {
+  // A folder below a regular file cannot exist, even for root (CI runs as root).
+  const fs::path d = scratch("unwritable");
+  std::ofstream(d / "a_file") << "x";
+  const Proc p = fly({{"--duration", "0.1", "--quiet", "--out", (d / "a_file" / "out").string()}},
+                     d);
+  EXPECT_EQ(p.exit_code, 2);
+  expect_one_line(p.err);
+  EXPECT_NE(p.err.find("a_file/out"), std::string::npos) << p.err;
+  EXPECT_EQ(p.out.find("IAE"), std::string::npos) << "it flew anyway";
+}
+
+TEST(FlyBinary, ShortRunWritesCsvAndJson) {
+  const fs::path d = scratch("short");
+  const Proc p = fly({{"--case", "waypoints", "--duration", "0.5", "--quiet", "--out",
+                       (d / "o").string()}},
+                     d);
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_NE(p.out.find("paper T5"), std::string::npos) << p.out;  // the table beside Table 5
+  const auto j = nlohmann::json::parse(slurp(d / "o" / "waypoints.json"));
+  EXPECT_EQ(j["case"], "waypoints");
+  EXPECT_EQ(j["preset"], "digital");
+  EXPECT_EQ(j["ok"], true);
+  EXPECT_EQ(j["interrupted"], false);
+  for (const char* k : {"x", "y", "z", "phi", "theta", "psi"}) {
+    EXPECT_GT(j["iae"][k].get<double>(), 0.0) << k;
+  }
+  EXPECT_DOUBLE_EQ(j["sim_time_s"].get<double>(), 0.5);
+  EXPECT_EQ(data_rows(slurp(d / "o" / "waypoints.csv")), 500);
+}
+
+TEST(FlyBinary, CvodeFailureExitsOneAndKeepsEveryRow) {
+  // rtol 1e-13 / atol 1e-16 is accepted (>= 1e-15 relative) but CVODE cannot meet it: the error
+  // test fails repeatedly a few hundred ticks in.
+  const fs::path d = scratch("cvode");
+  const Proc p = fly({{"--duration", "3", "--quiet", "--rtol", "1e-13", "--atol", "1e-16",
+                       "--out", (d / "o").string()}},
+                     d);
+  EXPECT_EQ(p.exit_code, 1);
+  expect_one_line(p.err);
+  EXPECT_NE(p.err.find("CV_"), std::string::npos) << p.err;
+  EXPECT_NE(p.err.find("at t = "), std::string::npos) << p.err;
+  const auto j = nlohmann::json::parse(slurp(d / "o" / "helix.json"));
+  EXPECT_EQ(j["ok"], false);
+  const long ticks = j["stats"]["ticks"].get<long>();
+  EXPECT_GT(ticks, 10);
+  EXPECT_LT(ticks, 3000);
+  EXPECT_EQ(data_rows(slurp(d / "o" / "helix.csv")), ticks);  // every computed row is there
+}
+
+TEST(FlyBinary, FullDiskExitsOne) {
+  // The CSV goes to /dev/full: every write fails with ENOSPC.
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full on this machine";
+  const fs::path d = scratch("full");
+  fs::create_directories(d / "o");
+  fs::create_symlink("/dev/full", d / "o" / "helix.csv");
+  const Proc p = fly({{"--duration", "5", "--quiet", "--out", (d / "o").string()}}, d);
+  EXPECT_EQ(p.exit_code, 1);
+  expect_one_line(p.err);
+  EXPECT_NE(p.err.find("No space left on device"), std::string::npos) << p.err;
+  // The summary is still written, and says why the run stopped.
+  const auto j = nlohmann::json::parse(slurp(d / "o" / "helix.json"));
+  EXPECT_EQ(j["ok"], false);
+  EXPECT_NE(j["error"].get<std::string>().find("No space left"), std::string::npos);
+  EXPECT_LT(j["stats"]["ticks"].get<long>(), 5000);  // it stopped at the failure
+}
+
+TEST(FlyBinary, FileSizeLimitKeepsTheRowsThatFit) {
+  // A disk that fills mid-run: RLIMIT_FSIZE makes writes past 200 kB fail (EFBIG). Everything
+  // written before is kept, and the run stops there with a message.
+  const fs::path d = scratch("fsize");
+  Launch l{{"--duration", "5", "--quiet", "--out", (d / "o").string()}};
+  l.file_size_limit = 200000;
+  const Proc p = fly(l, d);
+  EXPECT_EQ(p.exit_code, 1);
+  expect_one_line(p.err);
+  EXPECT_NE(p.err.find("File too large"), std::string::npos) << p.err;
+  const std::string csv = slurp(d / "o" / "helix.csv");
+  EXPECT_GT(csv.size(), 100000u);  // the buffered rows before the limit reached the file
+  EXPECT_LE(csv.size(), 200000u);
+  EXPECT_GT(data_rows(csv), 100);
+  // Every complete row parses: t is the first field and grows by one tick per row.
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header
+  long k = 0;
+  while (std::getline(in, line) && !in.eof()) {
+    EXPECT_NEAR(std::stod(line.substr(0, line.find(','))), 1e-3 * double(k), 1e-12) << line;
+    ++k;
+  }
+  EXPECT_EQ(k, data_rows(csv));
+}
+
+TEST(FlyBinary, SigintFlushesTheLogAndExits130) {
+  // A slow run (RK4 at 1 us: ~1000 sub-steps a tick), interrupted once rows reach the file.
+  const fs::path d = scratch("sigint");
+  const fs::path csv_path = d / "o" / "helix.csv";
+  const pid_t pid = start({{"--duration", "60", "--quiet", "--integrator", "rk4", "--rk4-step",
+                            "1e-6", "--out", (d / "o").string()}},
+                          d);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::error_code ec;
+  while (!(fs::exists(csv_path, ec) && fs::file_size(csv_path, ec) > 100000) &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  const Proc p = finish(pid, d);
+  EXPECT_EQ(p.exit_code, 130) << "signal " << p.term_signal << ": " << p.err;
+  expect_one_line(p.err);
+  EXPECT_NE(p.err.find("interrupted at t = "), std::string::npos) << p.err;
+  const auto j = nlohmann::json::parse(slurp(d / "o" / "helix.json"));
+  EXPECT_EQ(j["ok"], false);
+  EXPECT_EQ(j["interrupted"], true);
+  const long ticks = j["stats"]["ticks"].get<long>();
+  EXPECT_GT(ticks, 0);
+  EXPECT_LT(ticks, 60000);
+  const std::string csv = slurp(csv_path);
+  EXPECT_EQ(data_rows(csv), ticks);  // flushed: every tick flown is in the log
+  EXPECT_EQ(csv.back(), '\n');       // and the last row is whole
+}
+
+}  // namespace
