@@ -330,9 +330,9 @@ TEST(FlyBinary, FileSizeLimitKeepsTheRowsThatFit) {
   EXPECT_EQ(k, data_rows(csv));
 }
 
-TEST(FlyBinary, SigintFlushesTheLogAndExits130) {
-  // A slow run (RK4 at 1 us: ~1000 sub-steps a tick), interrupted once rows reach the file.
-  const fs::path d = scratch("sigint");
+/// A slow run (RK4 at 1 us: ~1000 sub-steps a tick), sent `sig` once rows reach the file.
+void interrupt_mid_run(int sig, const std::string& name) {
+  const fs::path d = scratch(name);
   const fs::path csv_path = d / "o" / "helix.csv";
   const pid_t pid = start({{"--duration", "60", "--quiet", "--integrator", "rk4", "--rk4-step",
                             "1e-6", "--out", (d / "o").string()}},
@@ -343,7 +343,7 @@ TEST(FlyBinary, SigintFlushesTheLogAndExits130) {
          std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  ASSERT_EQ(kill(pid, SIGINT), 0);
+  ASSERT_EQ(kill(pid, sig), 0);
   const Proc p = finish(pid, d);
   EXPECT_EQ(p.exit_code, 130) << "signal " << p.term_signal << ": " << p.err;
   expect_one_line(p.err);
@@ -358,5 +358,9 @@ TEST(FlyBinary, SigintFlushesTheLogAndExits130) {
   EXPECT_EQ(data_rows(csv), ticks);  // flushed: every tick flown is in the log
   EXPECT_EQ(csv.back(), '\n');       // and the last row is whole
 }
+
+TEST(FlyBinary, SigintFlushesTheLogAndExits130) { interrupt_mid_run(SIGINT, "sigint"); }
+
+TEST(FlyBinary, SigtermDoesTheSame) { interrupt_mid_run(SIGTERM, "sigterm"); }
 
 }  // namespace

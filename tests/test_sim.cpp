@@ -484,6 +484,40 @@ TEST(SimRun, ObserverFailureEndsTheRunWithItsMessage) {
   EXPECT_NE(r.error.find("t = 0.050"), std::string::npos) << r.error;
 }
 
+TEST(SimRun, DivergenceEndsTheRunWithTheLimit) {
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  const HelixTrajectory<double> traj;
+  const NoDisturbance<double> dist;
+  SimSettings s;
+  s.duration_s = 1.0;
+  s.divergence_limit_m = 0.9;  // the start, (-1, 0.5, 0) m, is already beyond it
+  TickTimes obs;
+  const RunResult r = simulate(setup.cfg, traj, dist, s, &obs);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("state diverged at t = 0.001"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("> 0.9"), std::string::npos) << r.error;
+  EXPECT_EQ(r.stats.ticks, 1);
+  EXPECT_EQ(obs.finished, 1);
+}
+
+TEST(SimRun, NonFiniteStateEndsTheRun) {
+  // RK4 has no error test to retry with: the first sub-step whose state is NaN ends the run,
+  // naming its time (0.2006 s: the sub-step after the poison at 0.2005 s).
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  const HelixTrajectory<double> traj;
+  const PoisonedDisturbance dist(0.2005);
+  SimSettings s;
+  s.duration_s = 1.0;
+  s.integrator.kind = IntegratorKind::kRk4;
+  TickTimes obs;
+  const RunResult r = simulate(setup.cfg, traj, dist, s, &obs);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("non-finite state at t = 0.2006 s"), std::string::npos) << r.error;
+  EXPECT_EQ(r.stats.ticks, 201);
+  EXPECT_EQ(obs.ticks.size(), 201u);
+  EXPECT_EQ(obs.finished, 1);
+}
+
 TEST(SimRun, FailingRunKeepsEveryRowAndNamesFlagAndTime) {
   const std::string path = ::testing::TempDir() + "smcmpc_failing_run.csv";
   const FlightSetup setup = make_setup(Preset::kPaper);

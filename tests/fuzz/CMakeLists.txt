@@ -17,15 +17,15 @@ foreach(src IN LISTS SMCMPC_FUZZ_SOURCES)
   endif()
   add_executable(${name} "${src}")
   add_dependencies(smcmpc-fuzzers ${name})
+  # Header-only targets: the library is compiled into each fuzzer, instrumented, and never
+  # through smcmpc_instances (whose extern templates would hide the code from libFuzzer).
   target_link_libraries(${name} PRIVATE smcmpc::smcmpc)
-  if(TARGET smcmpc::sim)
-    target_link_libraries(${name} PRIVATE smcmpc::sim)
-  endif()
   if(name STREQUAL "fuzz_cli")
-    # The parser is compiled into the fuzzer, so libFuzzer sees its (and CLI11's) coverage.
+    # The parser is compiled into the fuzzer, so libFuzzer sees its (and CLI11's) coverage; the
+    # harness it configures (cases, settings checks) comes from smcmpc::sim.
     find_package(CLI11 CONFIG REQUIRED)
     target_sources(${name} PRIVATE "${PROJECT_SOURCE_DIR}/src/sim/fly_cli.cpp")
-    target_link_libraries(${name} PRIVATE CLI11::CLI11)
+    target_link_libraries(${name} PRIVATE smcmpc::sim CLI11::CLI11)
   endif()
   set(dict_args "")
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${short}.dict")
