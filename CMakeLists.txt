@@ -25,6 +25,10 @@ option(SMCMPC_INSTALL "Generate install rules" ${PROJECT_IS_TOP_LEVEL})
 option(SMCMPC_WERROR "Treat warnings as errors on smcmpc's own targets" OFF)
 option(SMCMPC_SANITIZE "Build tests and tools with AddressSanitizer + UBSan" OFF)
 option(SMCMPC_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs Clang)" OFF)
+# The test preset compiles at -O0 (half the compile time of -O1 under ASan) but the code the
+# end-to-end runs spend their time in (the instantiated controller, the harness) at -O1.
+set(SMCMPC_LIB_OPT_FLAGS "" CACHE STRING
+    "Extra compile options for smcmpc_instances and smcmpc::sim (e.g. -O1 in a -O0 build)")
 set(SMCMPC_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder holding mpc_qp_2k.bin (tests and benchmarks read it)")
 
@@ -54,6 +58,7 @@ if(SMCMPC_BUILD_SIM OR SMCMPC_BUILD_TESTS OR SMCMPC_BUILD_BENCHMARKS)
   target_compile_definitions(smcmpc_instances INTERFACE SMCMPC_EXTERN_TEMPLATES)
   set_target_properties(smcmpc_instances PROPERTIES POSITION_INDEPENDENT_CODE ON)
   smcmpc_internal_target(smcmpc_instances)
+  target_compile_options(smcmpc_instances PRIVATE ${SMCMPC_LIB_OPT_FLAGS})
   if(SMCMPC_SANITIZE)  # the sanitizer runtime must reach whoever links the instances
     target_link_options(smcmpc_instances INTERFACE -fsanitize=address,undefined)
   endif()

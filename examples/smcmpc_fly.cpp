@@ -105,8 +105,8 @@ int main(int argc, char** argv) {
     }
   }
 
-  const std::string label = std::string(info_case.name) + "/" + opt.preset_label() + "/" +
-                            to_string(setup.inner_mode);
+  const std::string label =
+      std::string(info_case.name) + "/" + opt.preset_label() + "/" + to_string(setup.inner_mode);
   Progress progress(csv.get(), label, settings.duration_s, setup.cfg.inner_rate_hz, !opt.quiet);
   // Ctrl-C ends the run at the next tick; the CSV is flushed and the JSON written as usual.
   struct sigaction sa {};
@@ -133,8 +133,8 @@ int main(int argc, char** argv) {
   info.disturbance = opt.disturbance;
   info.Jr_kgm2 = setup.cfg.quad.Jr_kgm2;
   info.integrator = settings.integrator;
-  info.restart_on_input_jumps = settings.restart_on_input_jumps ||
-                                settings.integrator.kind == IntegratorKind::kCvodeBdf;
+  info.restart_on_input_jumps =
+      settings.restart_on_input_jumps || settings.integrator.kind == IntegratorKind::kCvodeBdf;
   info.paper_iae = info_case.paper_iae;
   info.paper_table = info_case.table;
   info.u_min = setup.cfg.mpc.u_min;
@@ -174,8 +174,8 @@ int main(int argc, char** argv) {
   if (!csv_path.empty()) std::printf("  wrote %s and %s\n", csv_path.c_str(), json_path.c_str());
   if (!res.ok) {
     // "interrupted at t = ..." says what happened by itself; other failures get a prefix.
-    std::fprintf(stderr, "smcmpc-fly: %s%s\n", res.interrupted ? "" : "run failed: ",
-                 one_line(res.error).c_str());
+    std::fprintf(stderr, "smcmpc-fly: %s%s\n",
+                 res.interrupted ? "" : "run failed: ", one_line(res.error).c_str());
     return res.interrupted ? kFlyInterrupted : kFlyRunFailed;
   }
   return kFlyOk;

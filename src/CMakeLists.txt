@@ -29,7 +29,7 @@ smcmpc_internal_target(smcmpc_sim)
 # The plant derivative (sin and cos of each Euler angle) is most of a right-hand side: without
 # errno, Clang fuses each sin/cos pair into one sincos call and inlines sqrt. Harness only: the
 # headers are compiled with whatever flags a user chooses.
-target_compile_options(smcmpc_sim PRIVATE -fno-math-errno)
+target_compile_options(smcmpc_sim PRIVATE -fno-math-errno ${SMCMPC_LIB_OPT_FLAGS})
 
 # smcmpc-fly's command-line parser (sim/fly_cli.hpp): a library of its own so that the binary,
 # its tests and the argument fuzzer (tests/fuzz/fuzz_cli.cpp) share it. CLI11 stays private.

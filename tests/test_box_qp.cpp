@@ -21,7 +21,7 @@ namespace smcmpc {
 
 // Every member compiles for every scalar.
 template class BoxQp<double, 20>;
-template class BoxQp<float, 7>;
+template class BoxQp<float, 8>;  // also a size the typed tests use
 template class BoxQp<test::AD, 4>;
 
 namespace {
@@ -240,12 +240,12 @@ struct Case {
   using Scalar = S;
   static constexpr int kN = n;
 };
+// Sizes: the edges (1, 2), odd and even small ones, the MPC's 20 (N = 10, two inputs) and one
+// larger; float at 8 and 20. Each size is a separate instantiation of BoxQp and costs compile
+// time (about 20 s each under ASan), so the list reuses the brute-force sizes below.
 using RandomCases =
-    ::testing::Types<Case<double, 1>, Case<double, 2>, Case<double, 3>, Case<double, 4>,
-                     Case<double, 5>, Case<double, 7>, Case<double, 8>, Case<double, 10>,
-                     Case<double, 13>, Case<double, 16>, Case<double, 20>, Case<double, 27>,
-                     Case<double, 33>, Case<double, 40>, Case<float, 3>, Case<float, 8>,
-                     Case<float, 20>>;
+    ::testing::Types<Case<double, 1>, Case<double, 2>, Case<double, 5>, Case<double, 8>,
+                     Case<double, 20>, Case<double, 40>, Case<float, 8>, Case<float, 20>>;
 TYPED_TEST_SUITE(BoxQpRandom, RandomCases);
 
 TYPED_TEST(BoxQpRandom, KktConditionsUpToCond1e8) {
@@ -358,9 +358,7 @@ Eigen::Matrix<double, n, 1> brute_force(const Problem<double, n>& p) {
 template <typename T>
 class BoxQpBruteForce : public ::testing::Test {};
 using BruteSizes = ::testing::Types<std::integral_constant<int, 1>, std::integral_constant<int, 2>,
-                                    std::integral_constant<int, 3>, std::integral_constant<int, 4>,
-                                    std::integral_constant<int, 5>, std::integral_constant<int, 6>,
-                                    std::integral_constant<int, 7>, std::integral_constant<int, 8>>;
+                                    std::integral_constant<int, 5>, std::integral_constant<int, 8>>;
 TYPED_TEST_SUITE(BoxQpBruteForce, BruteSizes);
 
 TYPED_TEST(BoxQpBruteForce, MatchesEnumerationOfAllActiveSets) {

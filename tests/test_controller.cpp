@@ -10,8 +10,8 @@
 #include "alloc_counter.hpp"
 #include "test_support.hpp"
 
+// Every member compiled for float too (double is instantiated once, in src/instances.cpp).
 namespace smcmpc {
-template class Controller<double, 10>;
 template class Controller<float, 10>;
 template struct ControllerConfig<test::AD>;
 }  // namespace smcmpc

@@ -59,12 +59,35 @@ TEST(FlyCli, DefaultsAreTheDigitalHelix) {
 
 TEST(FlyCli, ParsesOverrides) {
   FlyOptions o;
-  const FlyParse p =
-      parse({"--case", "waypoints", "--preset", "paper", "--inner", "sampled", "--inner-rate",
-             "2000", "--outer-rate", "50", "--duration", "3.5", "--jr", "0", "--no-disturbance",
-             "--rtol", "1e-8", "--atol", "1e-11", "--integrator", "cvode-bdf", "--max-order", "3",
-             "--out", "some/dir", "--log-every", "10", "--quiet"},
-            o);
+  const FlyParse p = parse({"--case",
+                            "waypoints",
+                            "--preset",
+                            "paper",
+                            "--inner",
+                            "sampled",
+                            "--inner-rate",
+                            "2000",
+                            "--outer-rate",
+                            "50",
+                            "--duration",
+                            "3.5",
+                            "--jr",
+                            "0",
+                            "--no-disturbance",
+                            "--rtol",
+                            "1e-8",
+                            "--atol",
+                            "1e-11",
+                            "--integrator",
+                            "cvode-bdf",
+                            "--max-order",
+                            "3",
+                            "--out",
+                            "some/dir",
+                            "--log-every",
+                            "10",
+                            "--quiet"},
+                           o);
   ASSERT_TRUE(p.run) << p.text;
   EXPECT_EQ(o.paper_case, PaperCase::kWaypoints);
   EXPECT_EQ(o.preset_label(), "paper-sampled");
@@ -114,7 +137,7 @@ TEST(FlyCli, RejectsBadValuesByName) {
       {{"--duration", "1e300"}, "ticks"},        // unbounded work
       {{"--max-order", "13"}, "--max-order"},
       {{"--log-every", "0"}, "--log-every"},
-      {{"--case"}, "--case"},                    // missing value
+      {{"--case"}, "--case"},  // missing value
   };
   for (const Bad& b : cases) {
     FlyOptions o;
@@ -221,12 +244,8 @@ TEST(FlyBinary, HelpExitsZero) {
 TEST(FlyBinary, BadFlagsAndValuesExitTwoWithOneLine) {
   const fs::path d = scratch("bad");
   const std::vector<std::vector<std::string>> bad = {
-      {"--bogus"},
-      {"--rtol", "-1"},
-      {"--rtol", "nan"},
-      {"--duration", "inf"},
-      {"--case", "spiral"},
-      {"--inner-rate", "1000", "--outer-rate", "300"},
+      {"--bogus"},           {"--rtol", "-1"},     {"--rtol", "nan"},
+      {"--duration", "inf"}, {"--case", "spiral"}, {"--inner-rate", "1000", "--outer-rate", "300"},
       {"--rtol", "1e-300"},  // a ConfigError from the settings' check, on one line
   };
   for (const auto& args : bad) {
@@ -241,8 +260,8 @@ TEST(FlyBinary, UnwritableOutputFolderExitsTwo) {
   // A folder below a regular file cannot exist, even for root (CI runs as root).
   const fs::path d = scratch("unwritable");
   std::ofstream(d / "a_file") << "x";
-  const Proc p = fly({{"--duration", "0.1", "--quiet", "--out", (d / "a_file" / "out").string()}},
-                     d);
+  const Proc p =
+      fly({{"--duration", "0.1", "--quiet", "--out", (d / "a_file" / "out").string()}}, d);
   EXPECT_EQ(p.exit_code, 2);
   expect_one_line(p.err);
   EXPECT_NE(p.err.find("a_file/out"), std::string::npos) << p.err;
@@ -251,9 +270,8 @@ TEST(FlyBinary, UnwritableOutputFolderExitsTwo) {
 
 TEST(FlyBinary, ShortRunWritesCsvAndJson) {
   const fs::path d = scratch("short");
-  const Proc p = fly({{"--case", "waypoints", "--duration", "0.5", "--quiet", "--out",
-                       (d / "o").string()}},
-                     d);
+  const Proc p = fly(
+      {{"--case", "waypoints", "--duration", "0.5", "--quiet", "--out", (d / "o").string()}}, d);
   ASSERT_EQ(p.exit_code, 0) << p.err;
   EXPECT_NE(p.out.find("paper T5"), std::string::npos) << p.out;  // the table beside Table 5
   const auto j = nlohmann::json::parse(slurp(d / "o" / "waypoints.json"));
@@ -272,8 +290,8 @@ TEST(FlyBinary, CvodeFailureExitsOneAndKeepsEveryRow) {
   // rtol 1e-13 / atol 1e-16 is accepted (>= 1e-15 relative) but CVODE cannot meet it: the error
   // test fails repeatedly a few hundred ticks in.
   const fs::path d = scratch("cvode");
-  const Proc p = fly({{"--duration", "3", "--quiet", "--rtol", "1e-13", "--atol", "1e-16",
-                       "--out", (d / "o").string()}},
+  const Proc p = fly({{"--duration", "3", "--quiet", "--rtol", "1e-13", "--atol", "1e-16", "--out",
+                       (d / "o").string()}},
                      d);
   EXPECT_EQ(p.exit_code, 1);
   expect_one_line(p.err);

@@ -5,10 +5,10 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <stdexcept>
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "alloc_counter.hpp"
@@ -244,6 +244,26 @@ TEST(SimIntegrator, RejectsBadSettingsByName) {
   s = IntegratorSettings{};
   s.atol = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(make_integrator(s, plant), ConfigError);
+  // Every other field, one at a time: check() names exactly that field.
+  struct Bad {
+    void (*set)(IntegratorSettings&);
+    const char* field;
+  };
+  const Bad bad[] = {
+      {[](IntegratorSettings& b) { b.max_steps = 0; }, "integrator.max_steps"},
+      {[](IntegratorSettings& b) { b.fixed_point_accel = -1; }, "integrator.fixed_point_accel"},
+      {[](IntegratorSettings& b) { b.rk4_step_s = 0; }, "integrator.rk4_step_s"},
+      {[](IntegratorSettings& b) { b.initial_step_s = -1e-3; }, "integrator.initial_step_s"},
+      {[](IntegratorSettings& b) { b.max_order = 13; }, "integrator.max_order"},
+      {[](IntegratorSettings& b) { b.rtol = 1e-16; }, "integrator.rtol"},
+  };
+  for (const Bad& b : bad) {
+    IntegratorSettings t;
+    b.set(t);
+    const ConfigIssues issues = t.check();
+    ASSERT_EQ(issues.size(), 1u) << b.field;
+    EXPECT_EQ(issues[0].field, b.field);
+  }
 }
 
 TEST(SimIntegrator, TimeMustMoveForward) {
@@ -590,6 +610,13 @@ TEST(SimRun, RejectsBadSettingsByName) {
   ControllerConfigD bad = setup.cfg;
   bad.outer_rate_hz = 300;  // 1000 / 300 is not an integer
   EXPECT_THROW((void)simulate(bad, traj, dist, SimSettings{}), ConfigError);
+  SimSettings t;
+  t.x0(4) = std::numeric_limits<double>::infinity();
+  t.divergence_limit_m = 0;
+  const ConfigIssues issues = t.check();
+  ASSERT_EQ(issues.size(), 2u);
+  EXPECT_EQ(issues[0].field, "sim.x0(4)");
+  EXPECT_EQ(issues[1].field, "sim.divergence_limit_m");
 }
 
 TEST(SimRun, PresetsAndCaseNames) {

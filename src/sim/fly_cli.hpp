@@ -14,10 +14,10 @@ namespace smcmpc::sim {
 
 /// Exit codes of smcmpc-fly.
 enum FlyExit : int {
-  kFlyOk = 0,           ///< the run finished (or --help was printed)
-  kFlyRunFailed = 1,    ///< integrator failure, divergence, or a write error during the run
-  kFlyUsage = 2,        ///< bad flags or values, or an output folder that cannot be written
-  kFlyInterrupted = 130 ///< SIGINT during the run (128 + SIGINT); the log is flushed first
+  kFlyOk = 0,            ///< the run finished (or --help was printed)
+  kFlyRunFailed = 1,     ///< integrator failure, divergence, or a write error during the run
+  kFlyUsage = 2,         ///< bad flags or values, or an output folder that cannot be written
+  kFlyInterrupted = 130  ///< SIGINT during the run (128 + SIGINT); the log is flushed first
 };
 
 /// Everything the command line decides.
@@ -25,20 +25,20 @@ struct FlyOptions {
   PaperCase paper_case = PaperCase::kHelix;
   Preset preset = Preset::kDigital;
   FlightSetup setup = make_setup(Preset::kDigital);
-  SimSettings settings;       ///< duration filled in from the case when --duration is absent
-  bool disturbance = true;    ///< false with --no-disturbance
-  bool quiet = false;         ///< no progress line
-  std::string out_dir;        ///< empty: nothing is written
-  int log_every = 1;          ///< CSV keeps every n-th tick
+  SimSettings settings;     ///< duration filled in from the case when --duration is absent
+  bool disturbance = true;  ///< false with --no-disturbance
+  bool quiet = false;       ///< no progress line
+  std::string out_dir;      ///< empty: nothing is written
+  int log_every = 1;        ///< CSV keeps every n-th tick
   /// "digital", "paper", or "paper-sampled" (--preset paper --inner sampled: the plain
   /// 1 kHz law that chatters, ERRATA E9).
   std::string preset_label() const;
 };
 
 struct FlyParse {
-  bool run = false;       ///< true: options are valid, fly them
-  int exit_code = 0;      ///< when !run: kFlyOk (help) or kFlyUsage
-  std::string text;       ///< when !run: the help text (stdout) or the one-line error (stderr)
+  bool run = false;   ///< true: options are valid, fly them
+  int exit_code = 0;  ///< when !run: kFlyOk (help) or kFlyUsage
+  std::string text;   ///< when !run: the help text (stdout) or the one-line error (stderr)
 };
 
 /// Parses and validates smcmpc-fly's arguments (argv[0] is the program name). Every value is

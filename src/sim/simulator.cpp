@@ -141,8 +141,8 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
           settings.stop_request->load(std::memory_order_relaxed)) {
         res.ok = false;
         res.interrupted = true;
-        res.error = "interrupted at t = " + fmt_time(t) + " s after " + std::to_string(k) +
-                    " ticks";
+        res.error =
+            "interrupted at t = " + fmt_time(t) + " s after " + std::to_string(k) + " ticks";
         break;
       }
       bool restart = false;
@@ -158,7 +158,7 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
       } else {
         const bool due = (k % ratio == 0);
         if (due) {
-          status = ctrl.outer_step(t, x, traj);  // MPC: new phi_r, theta_r from here on
+          status = ctrl.outer_step(t, x, traj);          // MPC: new phi_r, theta_r from here on
           restart = (k == 0) || restart_at_input_jumps;  // the RHS jumps with them
         }
         const Status outer_status = status;

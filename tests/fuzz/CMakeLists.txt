@@ -32,7 +32,8 @@ foreach(src IN LISTS SMCMPC_FUZZ_SOURCES)
     set(dict_args "-dict=${CMAKE_CURRENT_SOURCE_DIR}/${short}.dict")
   endif()
   target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined
+  # -O1 even in the -O0 test tree this shares: libFuzzer needs the executions per second.
+  target_compile_options(${name} PRIVATE -O1 -fsanitize=fuzzer,address,undefined
                                          -fno-sanitize-recover=undefined -Wall -Wextra)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   set(work "${CMAKE_CURRENT_BINARY_DIR}/corpus-${short}")
