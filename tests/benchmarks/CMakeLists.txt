@@ -20,6 +20,9 @@ foreach(src IN LISTS SMCMPC_BENCH_SOURCES)
   endif()
   target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/tests")
   smcmpc_internal_target(${name})
+  # In the -O0 test tree the smoke runs (bench_box_qp checks the 2000-problem data file first)
+  # get the same optimisation as the hot libraries.
+  target_compile_options(${name} PRIVATE ${SMCMPC_LIB_OPT_FLAGS})
   add_test(NAME ${name}.smoke
            COMMAND ${name} ${SMCMPC_BENCH_ARGS_${name}} --benchmark_min_time=0.01)
   set_tests_properties(${name}.smoke PROPERTIES LABELS "bench")
