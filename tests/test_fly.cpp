@@ -138,6 +138,8 @@ TEST(FlyCli, RejectsBadValuesByName) {
       {{"--max-order", "13"}, "--max-order"},
       {{"--log-every", "0"}, "--log-every"},
       {{"--case"}, "--case"},  // missing value
+      // 4 Hz: lambda T = 1.25 >= 1, the sampled SMC cannot be sized (the probe Controller says).
+      {{"--inner-rate", "4", "--outer-rate", "4"}, "controller.smc.lambda_phi"},
   };
   for (const Bad& b : cases) {
     FlyOptions o;
