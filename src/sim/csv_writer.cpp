@@ -16,6 +16,8 @@ CsvWriter::CsvWriter(const std::string& path, int significant_digits)
   if (file_ == nullptr) {
     throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
   }
+  // The 64 KiB block above is the buffer: stdio's own would only copy it once more.
+  std::setvbuf(file_, nullptr, _IONBF, 0);
 }
 
 CsvWriter::~CsvWriter() {
@@ -64,21 +66,20 @@ void CsvWriter::field(double v) {
   } else if (a >= 1e-4 && a < 1e9) {
     // Fixed point with 9 decimals, trailing zeros dropped: integer arithmetic, about 4x faster
     // than to_chars(general). 1e-9 absolute resolution, at least 5 significant digits here.
-    const long long scaled = std::llround(a * 1e9);
+    // a * 1e9 < 1e18 fits a long long; + 0.5 and truncation round half up (a > 0).
+    const auto scaled = static_cast<long long>(a * 1e9 + 0.5);
     const long long ip = scaled / 1000000000LL, fp = scaled % 1000000000LL;
     if (v < 0) *p++ = '-';
     p = std::to_chars(p, end, ip).ptr;
     if (fp != 0) {
       *p++ = '.';
-      char digits[9];
-      long long f = fp;
+      long long f = fp;  // the nine decimals, written in place (reserve() left room)
       for (int i = 8; i >= 0; --i) {
-        digits[i] = static_cast<char>('0' + f % 10);
+        p[i] = static_cast<char>('0' + f % 10);
         f /= 10;
       }
       int n = 9;
-      while (n > 0 && digits[n - 1] == '0') --n;
-      std::memcpy(p, digits, static_cast<std::size_t>(n));
+      while (p[n - 1] == '0') --n;  // fp != 0: at least one digit stays
       p += n;
     }
   } else if (!std::isfinite(v)) {
