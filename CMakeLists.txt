@@ -29,8 +29,8 @@ option(SMCMPC_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs Cl
 # end-to-end runs spend their time in (the instantiated controller, the harness) at -O1.
 set(SMCMPC_LIB_OPT_FLAGS "" CACHE STRING
     "Extra compile options for smcmpc_instances and smcmpc::sim (e.g. -O1 in a -O0 build)")
-set(SMCMPC_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
-    "Folder holding mpc_qp_2k.bin (tests and benchmarks read it)")
+set(SMCMPC_DATA_DIR "${PROJECT_SOURCE_DIR}/tests/data" CACHE PATH
+    "Folder holding mpc_qp_2k.bin (tests and benchmarks read it; tests/data/README.md)")
 
 # Warnings and sanitizers for our own compiled targets (never on the INTERFACE target).
 function(smcmpc_internal_target tgt)

@@ -5,6 +5,12 @@ if(SMCMPC_BUILD_TESTS)
   include(GoogleTest)
 
   set(SMCMPC_QP_DATA_FILE "${SMCMPC_DATA_DIR}/mpc_qp_2k.bin")
+  # The QP data set ships in tests/data/ with its sha256 in tests/data/README.md.
+  add_test(NAME data.mpc_qp_2k.sha256
+           COMMAND ${CMAKE_COMMAND} -DDATA_FILE=${SMCMPC_QP_DATA_FILE}
+                   -DREADME=${CMAKE_CURRENT_SOURCE_DIR}/data/README.md
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/data/check_sha256.cmake)
+  set_tests_properties(data.mpc_qp_2k.sha256 PROPERTIES LABELS "unit")
 
   # Shared test helpers (EXPECT_MATRIX_NEAR, the allocation counter).
   add_library(smcmpc_test_support INTERFACE)

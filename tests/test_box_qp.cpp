@@ -166,7 +166,8 @@ class BoxQpDataFile : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { ok_ = read_file(records_, umin_, umax_); }
   void SetUp() override {
-    if (!ok_) GTEST_SKIP() << "data file " << SMCMPC_QP_DATA_FILE << " not found or unreadable";
+    ASSERT_TRUE(ok_) << "cannot read the data file " << SMCMPC_QP_DATA_FILE
+                     << " (it ships in tests/data/; set SMCMPC_DATA_DIR to another folder)";
   }
   /// Solves every record in order with one solver; checks U* to 1e-10 and the active set.
   void run(BoxQp<double, 20>& qp, bool cold, bool expect_split) {

@@ -96,7 +96,8 @@ TEST(Dare, PaperSystemMachinePrecision) {
 
 TEST(Dare, EveryPInTheDataFile) {
   std::ifstream f(SMCMPC_QP_DATA_FILE, std::ios::binary);
-  if (!f) GTEST_SKIP() << "data file " << SMCMPC_QP_DATA_FILE << " not found";
+  ASSERT_TRUE(f) << "cannot open the data file " << SMCMPC_QP_DATA_FILE
+                 << " (it ships in tests/data/; set SMCMPC_DATA_DIR to another folder)";
   char hdr[192];
   f.read(hdr, sizeof hdr);
   ASSERT_EQ(std::memcmp(hdr, "MPCQP01", 7), 0);

@@ -1,4 +1,4 @@
-// Box-QP and DARE timing on the paper's MPC problems (../shared/data/mpc_qp_2k.bin or any file of
+// Box-QP and DARE timing on the paper's MPC problems (tests/data/mpc_qp_2k.bin or any file of
 // the same format, path = first argument). Every time is reported as a ratio to one 20x20
 // Eigen::LLT factorisation of the problem's H, timed in the same run (interleaved rounds, thread
 // CPU time, medians).

@@ -1,0 +1,15 @@
+# ctest data.mpc_qp_2k.sha256: the data file's sha256 equals the one recorded in README.md.
+#   cmake -DDATA_FILE=<file> -DREADME=<README.md> -P check_sha256.cmake
+if(NOT EXISTS "${DATA_FILE}")
+  message(FATAL_ERROR "data file not found: ${DATA_FILE}")
+endif()
+file(STRINGS "${README}" line REGEX "^sha256: [0-9a-f]+$")
+if(NOT line)
+  message(FATAL_ERROR "no 'sha256: <hex>' line in ${README}")
+endif()
+string(REGEX REPLACE "^sha256: " "" expected "${line}")
+file(SHA256 "${DATA_FILE}" actual)
+if(NOT actual STREQUAL expected)
+  message(FATAL_ERROR "${DATA_FILE}: sha256 ${actual}, README.md records ${expected}")
+endif()
+message(STATUS "${DATA_FILE}: sha256 ${actual} as recorded")
