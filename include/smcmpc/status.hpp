@@ -26,6 +26,7 @@ enum class [[nodiscard]] Status : std::uint8_t{
     kNotDetectable,          ///< (A, Q^1/2) has an unstable mode that Q does not see
     kInvalidArgument,        ///< a matrix argument violates a precondition (R not PD, Q not PSD)
     kTrajectoryNonFinite,    ///< the trajectory returned NaN/Inf; the last good reference is held
+    kNoReference,            ///< the MPC was stepped before any reference window was given
 };
 
 /// True for Status::kOk.
@@ -58,6 +59,8 @@ constexpr const char* to_string(Status s) noexcept {
       return "invalid_argument";
     case Status::kTrajectoryNonFinite:
       return "trajectory_non_finite";
+    case Status::kNoReference:
+      return "no_reference";
   }
   return "unknown";
 }
