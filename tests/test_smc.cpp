@@ -468,6 +468,42 @@ TEST(SmcConfig, InvalidFieldsAreNamed) {
   EXPECT_THROW(Smc<double>(quad(), gl, SmcOptions<double>::sampled(1e-3)), ConfigError);
 }
 
+// Smc::check reports, without throwing, exactly what the constructor would throw, including the
+// sampled-data check; the prefix names the owner (the controller uses "controller.").
+TEST(SmcConfig, StaticCheckMatchesTheConstructor) {
+  EXPECT_TRUE(Smc<double>::check(quad(), gains()).empty());
+  EXPECT_TRUE(Smc<double>::check(quad(), gains(), SmcOptions<double>::sampled(1e-3)).empty());
+  auto g = gains();
+  g.lambda_theta = -1;
+  auto unstable = SmcOptions<double>::paper();
+  unstable.period_s = 1e-3;
+  auto gl = gains();
+  gl.lambda_z = 2000;
+  struct Case {
+    SmcGains<double> g;
+    SmcOptions<double> o;
+    const char* field;
+  };
+  const Case cases[] = {{g, SmcOptions<double>::paper(), "smc.lambda_theta"},
+                        {gains(), unstable, "smc_options.period_s"},
+                        {gl, SmcOptions<double>::sampled(1e-3), "smc.lambda_z"}};
+  for (const Case& c : cases) {
+    const ConfigIssues issues = Smc<double>::check(quad(), c.g, c.o, "controller.");
+    ASSERT_EQ(issues.size(), 1u) << c.field;
+    EXPECT_EQ(issues[0].field, std::string("controller.") + c.field);
+    try {
+      Smc<double> smc(quad(), c.g, c.o);
+      FAIL() << c.field << ": no throw";
+    } catch (const ConfigError& e) {
+      ASSERT_EQ(e.issues().size(), 1u) << c.field;
+      EXPECT_EQ(e.issues()[0].field, c.field);
+      EXPECT_EQ("controller." + e.issues()[0].message(), issues[0].message());
+    }
+  }
+  // The chattering configuration is an issue only until it is asked for.
+  EXPECT_TRUE(Smc<double>::check(quad(), gains(), paper_sampled(1e-3)).empty());
+}
+
 // ----------------------------------------------------------------------------------------------
 // The sampled-data check (ERRATA E9).
 

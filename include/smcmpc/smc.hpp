@@ -480,38 +480,16 @@ inline std::string describe(const SmcStability& st) {
 template <typename Scalar>
 class Smc {
  public:
-  /// Validates quad, gains and options (throws ConfigError naming the field), derives k = f + eta
-  /// and runs the sampled-data check. A sampled configuration that would chatter throws unless
-  /// options.allow_unstable_sampling is set; either way stability() holds the numbers.
+  /// Validates quad, gains and options (check(): throws ConfigError naming the field), derives
+  /// k = f + eta and runs the sampled-data check. A sampled configuration that would chatter
+  /// throws unless options.allow_unstable_sampling is set; either way stability() holds the
+  /// numbers.
   Smc(const QuadParams<Scalar>& quad, const SmcGains<Scalar>& gains,
       const SmcOptions<Scalar>& options = SmcOptions<Scalar>::paper())
       : quad_(quad), gains_(gains), options_(options) {
-    ConfigIssues issues = quad.check("quad");
-    ConfigIssues g = gains.check("smc");
-    ConfigIssues o = options.check("smc_options");
-    issues.insert(issues.end(), g.begin(), g.end());
-    issues.insert(issues.end(), o.begin(), o.end());
-    if (issues.empty() && options.size_band_from_period) {
-      const double T = value_of(options.period_s), rho = value_of(options.band_product);
-      const double lam[4] = {value_of(gains.lambda_phi), value_of(gains.lambda_theta),
-                             value_of(gains.lambda_psi), value_of(gains.lambda_z)};
-      static const char* const fields[4] = {"smc.lambda_phi", "smc.lambda_theta", "smc.lambda_psi",
-                                            "smc.lambda_z"};
-      for (int i = 0; i < 4; ++i) {
-        if (!(lam[i] * T < rho)) {
-          issues.push_back({fields[i], lam[i],
-                            "must be < smc_options.band_product / smc_options.period_s = " +
-                                detail::fmt(rho / T) + " to size the band from the period"});
-        }
-      }
-    }
-    throw_if_invalid(issues);
+    throw_if_invalid(check(quad, gains, options));
     stability_ = analyze_sampled_stability(gains, options);
     message_ = describe(stability_);
-    if (stability_.sampled && !stability_.stable && !options.allow_unstable_sampling) {
-      throw_if_invalid({{"smc_options.period_s", stability_.period_s,
-                         message_ + " (set smc_options.allow_unstable_sampling to build it)"}});
-    }
     k_ << gains.k_phi(), gains.k_theta(), gains.k_psi(), gains.k_z();  // Eqs. (25), (33), E5
     lambda_ << gains.lambda_phi, gains.lambda_theta, gains.lambda_psi, gains.lambda_z;
     for (int i = 0; i < 4; ++i) {
@@ -533,6 +511,42 @@ class Smc {
     max_thrust_N_ = value_of(options.max_thrust_N) > 0.0
                         ? options.max_thrust_N
                         : Scalar(4) * quad.b_Ns2 * quad.omega_sq_max();  // ERRATA E8: 2 m g
+  }
+
+  /// Every problem the constructor would report, without constructing (and without throwing):
+  /// the fields of quad, gains and options, the band sizing's lambda T < band_product, and the
+  /// sampled-data check of ERRATA E9 (an unstable sampled configuration is an issue on
+  /// `<prefix>smc_options.period_s` unless options.allow_unstable_sampling is set). Field names
+  /// are `<prefix>quad.*`, `<prefix>smc.*`, `<prefix>smc_options.*`. Allocates.
+  static ConfigIssues check(const QuadParams<Scalar>& quad, const SmcGains<Scalar>& gains,
+                            const SmcOptions<Scalar>& options = SmcOptions<Scalar>::paper(),
+                            const std::string& prefix = "") {
+    ConfigIssues issues = quad.check(prefix + "quad");
+    ConfigIssues g = gains.check(prefix + "smc");
+    ConfigIssues o = options.check(prefix + "smc_options");
+    issues.insert(issues.end(), g.begin(), g.end());
+    issues.insert(issues.end(), o.begin(), o.end());
+    if (!issues.empty()) return issues;
+    if (options.size_band_from_period) {
+      const double T = value_of(options.period_s), rho = value_of(options.band_product);
+      const double lam[4] = {value_of(gains.lambda_phi), value_of(gains.lambda_theta),
+                             value_of(gains.lambda_psi), value_of(gains.lambda_z)};
+      static const char* const fields[4] = {"lambda_phi", "lambda_theta", "lambda_psi", "lambda_z"};
+      for (int i = 0; i < 4; ++i) {
+        if (!(lam[i] * T < rho)) {
+          issues.push_back({prefix + "smc." + fields[i], lam[i],
+                            "must be < smc_options.band_product / smc_options.period_s = " +
+                                detail::fmt(rho / T) + " to size the band from the period"});
+        }
+      }
+      if (!issues.empty()) return issues;
+    }
+    const SmcStability st = analyze_sampled_stability(gains, options);
+    if (st.sampled && !st.stable && !options.allow_unstable_sampling) {
+      issues.push_back({prefix + "smc_options.period_s", st.period_s,
+                        describe(st) + " (set smc_options.allow_unstable_sampling to build it)"});
+    }
+    return issues;
   }
 
   /// One evaluation of Eqs. (20)-(35). No allocation, no throw, bounded work.
