@@ -1,7 +1,9 @@
 // Tests for include/smcmpc/mixer.hpp: M of Eq. (17) and its inverse (Eq. (36)), the saturation
-// of Eq. (37) with ERRATA E8 (random property test), non-finite and huge inputs, and no allocation.
+// of Eq. (37) with ERRATA E8 (random property test), non-finite and huge inputs, and no allocation;
+// the + and X layouts against M built from the rotor positions and spin directions (r x F).
 #include "smcmpc/mixer.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -32,6 +34,30 @@ Vec4<S> from_double(const Eigen::Vector4d& v) {
   return out;
 }
 
+/// M built independently from the layout's geometry: rotor i at r_i = l (x_i, y_i, 0) with thrust
+/// b w_i^2 along z_B gives torque r_i x F_i = b w_i^2 l (y_i, -x_i, 0); its drag reaction is
+/// -spin_i d_f w_i^2 about z_B (spin_i = +1 counter-clockwise seen from above).
+Eigen::Matrix4d geometric_M(RotorLayout layout, double l, double b, double d) {
+  const double h = 1.0 / std::sqrt(2.0);
+  // rotor positions (unit arm) and spins, rotors 1..4
+  Eigen::Matrix<double, 2, 4> pos;
+  if (layout == RotorLayout::kPlus) {
+    pos << 1, -1, 0, 0,  //
+        0, 0, -1, 1;
+  } else {
+    pos << h, -h, h, -h,  //
+        h, -h, -h, h;
+  }
+  const Eigen::Vector4d spin(-1, -1, 1, 1);  // 1, 2 clockwise; 3, 4 counter-clockwise
+  Eigen::Matrix4d M;
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3d r(l * pos(0, i), l * pos(1, i), 0.0), F(0, 0, b);
+    const Eigen::Vector3d tau = r.cross(F);
+    M.col(i) << tau(0), tau(1), -spin(i) * d, b;
+  }
+  return M;
+}
+
 template <typename S>
 class MixerTest : public ::testing::Test {};
 TYPED_TEST_SUITE(MixerTest, test::Scalars);
@@ -60,12 +86,98 @@ TYPED_TEST(MixerTest, MatrixIsEq17) {
 
 TYPED_TEST(MixerTest, InverseTimesMatrixIsIdentity) {
   using S = TypeParam;
-  const Mixer<S> mixer(QuadParams<S>::paper());
-  // M has entries ~1e-6, M^-1 ~1e5: the products are exact to a few eps.
-  EXPECT_MATRIX_NEAR(test::values((mixer.M() * mixer.M_inv()).eval()), Eigen::Matrix4d::Identity(),
-                     (tol<S>(1e-13, 1e-5)));
-  EXPECT_MATRIX_NEAR(test::values((mixer.M_inv() * mixer.M()).eval()), Eigen::Matrix4d::Identity(),
-                     (tol<S>(1e-13, 1e-5)));
+  for (const RotorLayout layout : {RotorLayout::kPlus, RotorLayout::kX}) {
+    const Mixer<S> mixer(QuadParams<S>::paper(), layout);
+    EXPECT_EQ(mixer.layout(), layout);
+    // M has entries ~1e-6, M^-1 ~1e5: the products are exact to a few eps.
+    EXPECT_MATRIX_NEAR(test::values((mixer.M() * mixer.M_inv()).eval()),
+                       Eigen::Matrix4d::Identity(), (tol<S>(1e-13, 1e-5)))
+        << to_string(layout);
+    EXPECT_MATRIX_NEAR(test::values((mixer.M_inv() * mixer.M()).eval()),
+                       Eigen::Matrix4d::Identity(), (tol<S>(1e-13, 1e-5)))
+        << to_string(layout);
+  }
+}
+
+// Both layouts' M equal the one built from rotor positions and spins; the + frame is Eq. (17)
+// (MatrixIsEq17) and the default.
+TYPED_TEST(MixerTest, LayoutsMatchTheirGeometry) {
+  using S = TypeParam;
+  const QuadParams<S> q = QuadParams<S>::paper();
+  const double l = value_of(q.l_m), b = value_of(q.b_Ns2), d = value_of(q.d_f_Nms2);
+  for (const RotorLayout layout : {RotorLayout::kPlus, RotorLayout::kX}) {
+    const Mixer<S> mixer(q, layout);
+    EXPECT_MATRIX_NEAR(test::values(mixer.M()), geometric_M(layout, l, b, d),
+                       (tol<S>(1e-18, 1e-10)))
+        << to_string(layout);
+  }
+  EXPECT_EQ(Mixer<S>(q).layout(), RotorLayout::kPlus);
+  EXPECT_MATRIX_NEAR(test::values(Mixer<S>(q).M()),
+                     test::values(Mixer<S>(q, RotorLayout::kPlus).M()), 0.0);
+}
+
+// Speeding up one rotor alone: the sign of each torque it adds, written out rotor by rotor.
+TEST(MixerLayout, EachRotorPushesTheWayTheLayoutSays) {
+  const QuadParams<double> q = QuadParams<double>::paper();
+  struct Expect {
+    RotorLayout layout;
+    int rotor;
+    int roll, pitch, yaw;  // signs of d tau / d w_i^2
+  };
+  const Expect table[] = {
+      // + frame: 1 front (+x) CW, 2 back CW, 3 right (-y) CCW, 4 left (+y) CCW.
+      {RotorLayout::kPlus, 0, 0, -1, +1},
+      {RotorLayout::kPlus, 1, 0, +1, +1},
+      {RotorLayout::kPlus, 2, -1, 0, -1},
+      {RotorLayout::kPlus, 3, +1, 0, -1},
+      // X frame: 1 front-left CW, 2 back-right CW, 3 front-right CCW, 4 back-left CCW.
+      {RotorLayout::kX, 0, +1, -1, +1},
+      {RotorLayout::kX, 1, -1, +1, +1},
+      {RotorLayout::kX, 2, -1, -1, -1},
+      {RotorLayout::kX, 3, +1, +1, -1},
+  };
+  auto sgn = [](double v) { return (v > 1e-15) - (v < -1e-15); };
+  for (const Expect& e : table) {
+    const Mixer<double> mixer(q, e.layout);
+    const double w_h = std::sqrt(value_of(q.hover_thrust_N()) / (4 * q.b_Ns2));
+    Eigen::Vector4d w = Eigen::Vector4d::Constant(w_h);
+    const Eigen::Vector4d base = mixer.wrench(w);
+    w(e.rotor) += 10.0;
+    const Eigen::Vector4d dw = mixer.wrench(w) - base;
+    EXPECT_EQ(sgn(dw(0)), e.roll) << to_string(e.layout) << " rotor " << e.rotor + 1;
+    EXPECT_EQ(sgn(dw(1)), e.pitch) << to_string(e.layout) << " rotor " << e.rotor + 1;
+    EXPECT_EQ(sgn(dw(2)), e.yaw) << to_string(e.layout) << " rotor " << e.rotor + 1;
+    EXPECT_GT(dw(3), 0.0);
+    // Omega of Eq. (10) is the net speed about +z_B: counter-clockwise rotors 3 and 4 add.
+    EXPECT_EQ(sgn(Mixer<double>::gyro_omega(w) -
+                  Mixer<double>::gyro_omega(Eigen::Vector4d::Constant(w_h))),
+              e.rotor >= 2 ? 1 : -1);
+  }
+  // The X frame's roll and pitch arms are l / sqrt 2: a roll torque moves all four rotors, each
+  // by sqrt 2 / 2 of what the + frame's rotors 3 and 4 move (sqrt 2 more w^2 in total).
+  const Mixer<double> plus(q), x(q, RotorLayout::kX);
+  MixerOutput<double> op, ox;
+  const Eigen::Vector4d cmd(0.01, 0, 0, q.hover_thrust_N());
+  ASSERT_EQ(plus.mix(cmd, op), Status::kOk);
+  ASSERT_EQ(x.mix(cmd, ox), Status::kOk);
+  const double w2h = q.hover_thrust_N() / (4 * q.b_Ns2);
+  EXPECT_NEAR(std::abs(ox.omega_sq_cmd(0) - w2h) * 2,
+              std::sqrt(2.0) * std::abs(op.omega_sq_cmd(3) - w2h), 1e-6);
+  EXPECT_MATRIX_NEAR(ox.wrench_achieved, cmd, 1e-12);
+}
+
+TEST(MixerLayout, UnknownLayoutIsAConfigErrorNamingTheField) {
+  EXPECT_THROW(
+      {
+        try {
+          const Mixer<double> m(QuadParams<double>::paper(), static_cast<RotorLayout>(7));
+        } catch (const ConfigError& e) {
+          EXPECT_NE(std::string(e.what()).find("mixer.layout"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      ConfigError);
+  EXPECT_STREQ(to_string(static_cast<RotorLayout>(7)), "unknown");
 }
 
 TYPED_TEST(MixerTest, HoverWrenchGivesHoverSpeeds) {
@@ -86,11 +198,11 @@ TYPED_TEST(MixerTest, HoverWrenchGivesHoverSpeeds) {
 TYPED_TEST(MixerTest, RotorWrenchRotorRoundTripsInsideTheBounds) {
   using S = TypeParam;
   const QuadParams<S> q = QuadParams<S>::paper();
-  const Mixer<S> mixer(q);
   const double w_max = value_of(q.omega_max_rad_s());
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> u(0.02 * w_max, 0.98 * w_max);
-  for (int trial = 0; trial < 500; ++trial) {
+  for (int trial = 0; trial < 1000; ++trial) {
+    const Mixer<S> mixer(q, trial % 2 ? RotorLayout::kX : RotorLayout::kPlus);
     const Eigen::Vector4d w(u(rng), u(rng), u(rng), u(rng));
     const Vec4<S> wrench = mixer.wrench(from_double<S>(w));
     MixerOutput<S> out;

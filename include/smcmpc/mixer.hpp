@@ -1,17 +1,57 @@
 /// @file
 /// Rotor allocation: the map M of Eq. (17) from squared rotor speeds to [tau, F_z], its inverse
-/// (Eq. (36)) and the saturation of Eq. (37) with ERRATA E8.
+/// (Eq. (36)) and the saturation of Eq. (37) with ERRATA E8, for the paper's + frame and for an
+/// X frame.
+///
+/// Rotor layout and spin directions. Body frame B: x_B, y_B, z_B right-handed, z_B along the
+/// thrust (up at hover); torques are positive about +x_B (roll), +y_B (pitch), +z_B (yaw). A
+/// rotor at r_i = (x_i, y_i, 0) with thrust b w_i^2 along z_B gives r_i x F_i =
+/// b w_i^2 (y_i, -x_i, 0), and its drag reaction d_f w_i^2 about z_B opposes its spin.
+/// Seen from above (from +z_B), x_B up the page, y_B to the left:
+///
+///          RotorLayout::kPlus (the paper)            RotorLayout::kX (rotated +45 deg)
+///                  1 (CW)                            1 (CW)         3 (CCW)
+///                    |                                    \       /
+///        4 (CCW) ----+---- 3 (CCW)                          +
+///                    |                                    /       \
+///                  2 (CW)                            4 (CCW)        2 (CW)
+///
+/// - kPlus (Eqs. (13)-(16)): rotor 1 on +x_B, 2 on -x_B, 3 on -y_B, 4 on +y_B, at the arm length
+///   l_m. Eq. (13) tau_phi = l b (w4^2 - w3^2) and Eq. (14) tau_theta = l b (w2^2 - w1^2) are
+///   that cross product.
+/// - kX: rotor 1 at (+x_B, +y_B), 2 at (-x_B, -y_B), 3 at (+x_B, -y_B), 4 at (-x_B, +y_B), each
+///   at distance l_m from the centre (moment arm l_m / sqrt 2 about both axes):
+///   tau_phi = (l b / sqrt 2) (w1^2 - w2^2 - w3^2 + w4^2),
+///   tau_theta = (l b / sqrt 2) (-w1^2 + w2^2 - w3^2 + w4^2); yaw and thrust as Eqs. (15)-(16).
+/// - Spin, both layouts: rotors 1 and 2 (one opposite pair) turn clockwise seen from above, so
+///   their drag reaction on the body is +z_B; rotors 3 and 4 turn counter-clockwise. So
+///   Eq. (15) tau_psi = d_f (w1^2 + w2^2 - w3^2 - w4^2), positive yaw = counter-clockwise from
+///   above, and Omega = w4 + w3 - w2 - w1 of Eq. (10) is the rotors' net speed about +z_B (its
+///   gyroscopic torque -omega_B x (J_r Omega z_B) gives the signs of Eqs. (10)-(11)).
+///   PX4's quad-X numbers the same rotors 3, 2, 1, 4 (its motor 1 is front-right).
 #pragma once
 
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 
 #include "smcmpc/params.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/types.hpp"
 
 namespace smcmpc {
+
+/// Where the rotors sit (see the file comment for the picture and the spin directions).
+enum class RotorLayout : std::uint8_t {
+  kPlus = 0,  ///< the paper's + frame, Eqs. (13)-(17)
+  kX = 1,     ///< X frame: the + frame turned by +45 degrees about z_B
+};
+
+/// Short stable name, for logs.
+constexpr const char* to_string(RotorLayout l) noexcept {
+  return l == RotorLayout::kPlus ? "plus" : l == RotorLayout::kX ? "x" : "unknown";
+}
 
 /// What the mixer did with one wrench command.
 template <typename Scalar>
@@ -27,33 +67,59 @@ struct MixerOutput {
   bool any_saturated() const noexcept { return (saturated_low | saturated_high) != 0; }
 };
 
-/// Eq. (17) and its inverse. Rotor numbering and signs follow Eqs. (13)-(16).
+/// Eq. (17) and its inverse. Rotor numbering and signs follow Eqs. (13)-(16) (file comment).
 template <typename Scalar>
 class Mixer {
  public:
-  /// Validates `quad` (throws ConfigError naming the bad field). Precomputes M and M^-1.
-  explicit Mixer(const QuadParams<Scalar>& quad) : quad_(quad) {
-    throw_if_invalid(quad.check());
+  /// Validates `quad` and `layout` (throws ConfigError naming the bad field: `quad.*` or
+  /// `mixer.layout`). Precomputes M and M^-1. The default is the paper's + frame.
+  explicit Mixer(const QuadParams<Scalar>& quad, RotorLayout layout = RotorLayout::kPlus)
+      : quad_(quad), layout_(layout) {
+    ConfigIssues issues = quad.check();
+    if (layout != RotorLayout::kPlus && layout != RotorLayout::kX) {
+      issues.push_back({"mixer.layout", double(layout), "unknown RotorLayout"});
+    }
+    throw_if_invalid(std::move(issues));
     const Scalar lb = quad.l_m * quad.b_Ns2, d = quad.d_f_Nms2, b = quad.b_Ns2;
-    // clang-format off
-    M_ <<  Scalar(0), Scalar(0),  -lb,        lb,       // Eq. (13)
-           -lb,       lb,         Scalar(0),  Scalar(0),  // Eq. (14)
-           d,         d,          -d,         -d,       // Eq. (15)
-           b,         b,          b,          b;        // Eq. (16)
-    // Eq. (36): the closed-form inverse of M.
-    const Scalar a = Scalar(1) / (Scalar(2) * lb), c = Scalar(1) / (Scalar(4) * d),
-                 f = Scalar(1) / (Scalar(4) * b);
-    M_inv_ << Scalar(0), -a,        c,  f,
-              Scalar(0),  a,        c,  f,
-              -a,         Scalar(0), -c, f,
-               a,         Scalar(0), -c, f;
-    // clang-format on
+    const Scalar c = Scalar(1) / (Scalar(4) * d), f = Scalar(1) / (Scalar(4) * b);
+    if (layout == RotorLayout::kPlus) {
+      // clang-format off
+      M_ <<  Scalar(0), Scalar(0),  -lb,        lb,         // Eq. (13)
+             -lb,       lb,         Scalar(0),  Scalar(0),  // Eq. (14)
+             d,         d,          -d,         -d,         // Eq. (15)
+             b,         b,          b,          b;          // Eq. (16)
+      // Eq. (36): the closed-form inverse of M.
+      const Scalar a = Scalar(1) / (Scalar(2) * lb);
+      M_inv_ << Scalar(0), -a,        c,  f,
+                Scalar(0),  a,        c,  f,
+                -a,         Scalar(0), -c, f,
+                 a,         Scalar(0), -c, f;
+      // clang-format on
+    } else {
+      // X frame: Eqs. (13)-(14) with the rotors turned by +45 deg (moment arm l / sqrt 2);
+      // Eqs. (15)-(16) unchanged.
+      using std::sqrt;
+      const Scalar h = lb / sqrt(Scalar(2));
+      // clang-format off
+      M_ <<  h,  -h,  -h,  h,
+             -h,  h,  -h,  h,
+             d,   d,  -d, -d,
+             b,   b,   b,  b;
+      // The rows of M are orthogonal sign patterns of norm^2 4: M^-1 = S^T / 4 diag(1 / row scale).
+      const Scalar a = Scalar(1) / (Scalar(4) * h);
+      M_inv_ <<  a, -a,  c, f,
+                -a,  a,  c, f,
+                -a, -a, -c, f,
+                 a,  a, -c, f;
+      // clang-format on
+    }
     omega_sq_max_ = quad.omega_sq_max();
   }
 
   const Mat4<Scalar>& M() const noexcept { return M_; }          ///< Eq. (17)
   const Mat4<Scalar>& M_inv() const noexcept { return M_inv_; }  ///< Eq. (36)
   const QuadParams<Scalar>& params() const noexcept { return quad_; }
+  RotorLayout layout() const noexcept { return layout_; }
   /// Upper clip w_max^2 = m g / (2 b) [rad^2/s^2], ERRATA E8.
   Scalar omega_sq_max() const noexcept { return omega_sq_max_; }
 
@@ -62,7 +128,8 @@ class Mixer {
     return M_ * omega_rad_s.cwiseProduct(omega_rad_s);
   }
 
-  /// Eq. (10): the gyroscopic rotor speed sum Omega = w4 + w3 - w2 - w1 [rad/s].
+  /// Eq. (10): the gyroscopic rotor speed sum Omega = w4 + w3 - w2 - w1 [rad/s] (both layouts:
+  /// rotors 3 and 4 turn counter-clockwise seen from above).
   static Scalar gyro_omega(const Vec4<Scalar>& omega_rad_s) noexcept {
     return omega_rad_s(3) + omega_rad_s(2) - omega_rad_s(1) - omega_rad_s(0);
   }
@@ -108,6 +175,7 @@ class Mixer {
 
  private:
   QuadParams<Scalar> quad_;
+  RotorLayout layout_;
   Mat4<Scalar> M_;
   Mat4<Scalar> M_inv_;
   Scalar omega_sq_max_;

@@ -1,12 +1,15 @@
-// Fuzzes Mixer::mix (Eqs. (36)-(37), ERRATA E8): whatever the wrench, the rotor speeds are finite
-// and inside [0, w_max], the flags match the clipping, and a non-finite input is reported.
+// Fuzzes Mixer::mix (Eqs. (36)-(37), ERRATA E8) in both rotor layouts (+ and X): whatever the
+// wrench, the rotor speeds are finite and inside [0, w_max], the flags match the clipping, and a
+// non-finite input is reported.
 #include "fuzz_common.hpp"
 #include "smcmpc/mixer.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, std::size_t size) {
   using namespace smcmpc;
   FuzzedDataProvider in(data, size);
-  static const Mixer<double> mixer(QuadParams<double>::paper());
+  static const Mixer<double> plus(QuadParams<double>::paper());
+  static const Mixer<double> x_frame(QuadParams<double>::paper(), RotorLayout::kX);
+  const Mixer<double>& mixer = in.ConsumeBool() ? x_frame : plus;
   const double w_max = mixer.params().omega_max_rad_s();
   Vec4<double> wrench;
   fuzz::fill(in, wrench, -20.0, 20.0);
