@@ -9,12 +9,12 @@
 /// b w_i^2 (y_i, -x_i, 0), and its drag reaction d_f w_i^2 about z_B opposes its spin.
 /// Seen from above (from +z_B), x_B up the page, y_B to the left:
 ///
-///          RotorLayout::kPlus (the paper)            RotorLayout::kX (rotated +45 deg)
-///                  1 (CW)                            1 (CW)         3 (CCW)
-///                    |                                    \       /
-///        4 (CCW) ----+---- 3 (CCW)                          +
-///                    |                                    /       \
-///                  2 (CW)                            4 (CCW)        2 (CW)
+///   RotorLayout::kX (rotated +45 deg)            RotorLayout::kPlus (the paper)
+///     1 (CW)         3 (CCW)                              1 (CW)
+///          \       /                                        |
+///              +                                 4 (CCW) ---+--- 3 (CCW)
+///          /       \                                        |
+///     4 (CCW)        2 (CW)                               2 (CW)
 ///
 /// - kPlus (Eqs. (13)-(16)): rotor 1 on +x_B, 2 on -x_B, 3 on -y_B, 4 on +y_B, at the arm length
 ///   l_m. Eq. (13) tau_phi = l b (w4^2 - w3^2) and Eq. (14) tau_theta = l b (w2^2 - w1^2) are
