@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "alloc_counter.hpp"
+#include "smcmpc/dynamics.hpp"
 #include "test_support.hpp"
 
 // Every member compiles for every scalar.

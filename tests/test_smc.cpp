@@ -432,6 +432,87 @@ TEST(SmcAutoDiff, TorqueDerivativeMatchesFiniteDifference) {
 }
 
 // ----------------------------------------------------------------------------------------------
+// The yaw error across the +-pi seam.
+
+// psi and psi_r on either side of +-pi: the error is the short way (|e| = 2 pi - 6.2 = 0.083 rad)
+// and the yaw torque turns towards the reference across the seam; references several turns away
+// are no error at all. Every scalar.
+TYPED_TEST(SmcTyped, YawErrorTakesTheShortWayAcrossTheSeam) {
+  using S = TypeParam;
+  const auto q = QuadParams<S>::paper();
+  const Smc<S> smc(q, SmcGains<S>::paper(), SmcOptions<S>::sampled(S(1e-3)));
+  const double tol = std::is_same<S, float>::value ? 1e-5 : 1e-12;
+  struct Case {
+    double psi, psi_r, e;  // e: the expected wrapped error [rad]
+  };
+  const Case cases[] = {
+      {3.1, -3.1, 6.2 - 2 * kPi},          // psi_r just across the seam, above: turn up (positive)
+      {-3.1, 3.1, 2 * kPi - 6.2},          // just across, below: turn down (negative)
+      {3.1, 3.0, 0.1},                     // same side: unchanged
+      {-3.1, -3.0, -0.1},                  //
+      {3.1, 3.1 + 4 * kPi, 0.0},           // two turns ahead: no error
+      {-3.1, -3.1 - 6 * kPi, 0.0},         // three turns behind
+      {0.2, 0.2 - 2 * kPi + 0.05, -0.05},  // e = 2 pi - 0.05: the short way is -0.05
+  };
+  for (const Case& c : cases) {
+    State<S> x = State<S>::Zero();
+    x(si::kPsi) = S(c.psi);
+    SmcReference<S> ref;
+    ref.psi = S(c.psi_r);
+    SmcOutput<S> out;
+    ASSERT_EQ(smc.step(x, ref, out), Status::kOk);
+    EXPECT_NEAR(value_of(out.error(2)), c.e, tol + 1e-6 * std::abs(c.psi_r))
+        << c.psi << " " << c.psi_r;
+    EXPECT_LT(std::abs(value_of(out.error(2))), kPi);
+    EXPECT_NEAR(value_of(out.surface(2)), 5 * c.e, 5 * (tol + 1e-6 * std::abs(c.psi_r)));
+    // tau_psi opposes the error: negative e (reference ahead) gives positive torque.
+    if (std::abs(c.e) > 1e-3) EXPECT_LT(value_of(out.wrench(2)) * c.e, 0.0) << c.psi;
+  }
+}
+
+// A yaw reference that turns three full times in 10 s while the plant's yaw is reported wrapped
+// to (-pi, pi], as an estimator gives it: the yaw error stays small throughout (before the wrap
+// it jumped by 2 pi at every crossing of the seam and the law turned the long way round).
+TEST(SmcYaw, ClosedLoopFollowsAReferenceThatTurnsSeveralTimes) {
+  const double T = 1e-3, w = 6 * kPi / 10;  // [s], [rad/s]: three turns in 10 s
+  const Smc<double> smc(quad(), gains(), SmcOptions<double>::sampled(T));
+  const QuadDynamics<double> plant(quad());
+  const Vec6<double> d = Vec6<double>::Zero();
+  State<double> x = State<double>::Zero();
+  x(si::kZ) = 1;
+  x(si::kPsid) = w;
+  SmcReference<double> ref;
+  ref.z = 1;
+  ref.psi_dot = w;
+  double max_e = 0, max_tau = 0;
+  int crossings = 0;
+  const int n = 10000, sub = 5;
+  const double h = T / sub;
+  for (int k = 0; k < n; ++k) {
+    ref.psi = w * k * T;  // unwrapped: 0 .. 6 pi
+    SmcOutput<double> out;
+    ASSERT_NE(smc.step(x, ref, out), Status::kNonFiniteInput);
+    MixerOutput<double> m;
+    (void)plant.mixer().mix(out.wrench, m);
+    max_e = std::max(max_e, std::abs(out.error(2)));
+    max_tau = std::max(max_tau, std::abs(out.wrench(2)));
+    for (int j = 0; j < sub; ++j) {  // RK4 on the plant with the held rotor speeds
+      auto f = [&](const State<double>& s) { return plant.derivative(s, m.omega_rad_s, d); };
+      const State<double> k1 = f(x), k2 = f(x + h / 2 * k1), k3 = f(x + h / 2 * k2),
+                          k4 = f(x + h * k3);
+      x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    const double wrapped = std::atan2(std::sin(x(si::kPsi)), std::cos(x(si::kPsi)));
+    if (std::abs(wrapped - x(si::kPsi)) > 1.0) ++crossings;
+    x(si::kPsi) = wrapped;  // what an estimator reports
+  }
+  EXPECT_GE(crossings, 3);  // the plant's yaw did cross the seam, once per turn
+  EXPECT_LT(max_e, 0.01) << "a yaw error beyond 0.01 rad: the law turned the long way";
+  EXPECT_LT(max_tau, 0.01);  // [N m]: only trimming, no turn back
+  EXPECT_NEAR(std::remainder(x(si::kPsi) - w * n * T, 2 * kPi), 0.0, 0.01);
+}
+
+// ----------------------------------------------------------------------------------------------
 // Configuration.
 
 TEST(SmcConfig, InvalidFieldsAreNamed) {

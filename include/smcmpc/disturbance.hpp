@@ -7,8 +7,8 @@
 #include <cmath>
 #include <limits>
 
-#include "smcmpc/dynamics.hpp"
 #include "smcmpc/params.hpp"
+#include "smcmpc/state.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/types.hpp"
 

@@ -1,11 +1,6 @@
 /// @file
-/// Six-degree-of-freedom quadcopter dynamics (paper Sec. II, Eqs. (1)-(16)).
-///
-/// State order (12): [x, y, z, phi, theta, psi, x_dot, y_dot, z_dot, phi_dot, theta_dot, psi_dot].
-/// Positions and Euler angles first, then their rates: the model is second order in these six
-/// coordinates (Eqs. (6)-(8), (10)-(12)), so the derivative is [rates; accelerations], and the
-/// SMC and MPC read (value, rate) pairs at fixed offsets. Angles are the paper's Euler angles
-/// with R_EB of Eq. (3); rates are Euler-angle rates, as in Eqs. (10)-(12).
+/// Six-degree-of-freedom quadcopter dynamics (paper Sec. II, Eqs. (1)-(16)), on the state of
+/// state.hpp (included here, so State and state_index come with this header as before).
 #pragma once
 
 #include <Eigen/Core>
@@ -13,26 +8,10 @@
 
 #include "smcmpc/mixer.hpp"
 #include "smcmpc/params.hpp"
+#include "smcmpc/state.hpp"
 #include "smcmpc/types.hpp"
 
 namespace smcmpc {
-
-/// Offsets into the 12-state vector.
-namespace state_index {
-inline constexpr int kX = 0, kY = 1, kZ = 2;                       ///< position [m]
-inline constexpr int kPhi = 3, kTheta = 4, kPsi = 5;               ///< Euler angles [rad]
-inline constexpr int kXd = 6, kYd = 7, kZd = 8;                    ///< velocity [m/s]
-inline constexpr int kPhid = 9, kThetad = 10, kPsid = 11;          ///< Euler rates [rad/s]
-inline constexpr int kPos = 0, kAngles = 3, kVel = 6, kRates = 9;  ///< segment starts
-}  // namespace state_index
-
-template <typename Scalar>
-using State = Eigen::Matrix<Scalar, 12, 1>;
-
-/// Disturbances as accelerations (ERRATA E12): [d_x, d_y, d_z] = F_d / m [m/s^2] and
-/// [d_phi, d_theta, d_psi] = tau_d / I [rad/s^2], added in Eqs. (6)-(8) and (10)-(12).
-template <typename Scalar>
-using DisturbanceAccel = Vec6<Scalar>;
 
 /// Eq. (3): rotation from the body frame to the earth frame, R_EB.
 template <typename Scalar>

@@ -4,80 +4,15 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <string>
 
+#include "smcmpc/detail/checks.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/types.hpp"
 
 namespace smcmpc {
-namespace detail {
-
-/// Appends an issue when `value` is not finite; returns true when it is finite.
-template <typename Scalar>
-bool check_finite(ConfigIssues& out, const std::string& field, const Scalar& value) {
-  if (is_finite(value)) return true;
-  out.push_back({field, value_of(value), "must be finite"});
-  return false;
-}
-
-/// Appends an issue unless value > 0 (and finite).
-template <typename Scalar>
-void check_positive(ConfigIssues& out, const std::string& field, const Scalar& value) {
-  if (check_finite(out, field, value) && !(value_of(value) > 0.0)) {
-    out.push_back({field, value_of(value), "must be > 0"});
-  }
-}
-
-/// Appends an issue unless value >= 0 (and finite).
-template <typename Scalar>
-void check_nonnegative(ConfigIssues& out, const std::string& field, const Scalar& value) {
-  if (check_finite(out, field, value) && !(value_of(value) >= 0.0)) {
-    out.push_back({field, value_of(value), "must be >= 0"});
-  }
-}
-
-/// Checks a square matrix for finiteness, symmetry and definiteness (computed in double).
-/// `strict` asks for positive definite, otherwise positive semi-definite.
-template <typename Derived>
-void check_symmetric_definite(ConfigIssues& out, const std::string& field,
-                              const Eigen::MatrixBase<Derived>& m, bool strict) {
-  constexpr int n = Derived::RowsAtCompileTime;
-  Eigen::Matrix<double, n, n> md;
-  bool finite = true;
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      md(i, j) = value_of(m(i, j));
-      if (!std::isfinite(md(i, j))) {
-        out.push_back({field + "(" + std::to_string(i) + "," + std::to_string(j) + ")", md(i, j),
-                       "must be finite"});
-        finite = false;
-      }
-    }
-  }
-  if (!finite) return;
-  const double scale = std::max(1.0, md.cwiseAbs().maxCoeff());
-  for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j) {
-      if (std::abs(md(i, j) - md(j, i)) > 1e-12 * scale) {
-        out.push_back({field + "(" + std::to_string(i) + "," + std::to_string(j) + ")", md(i, j),
-                       "must equal " + field + "(" + std::to_string(j) + "," + std::to_string(i) +
-                           ") = " + std::to_string(md(j, i)) + " (matrix must be symmetric)"});
-        return;
-      }
-    }
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, n, n>> es(md, Eigen::EigenvaluesOnly);
-  const double lmin = es.eigenvalues().minCoeff();
-  if (strict && !(lmin > 0.0)) {
-    out.push_back({field, lmin, "must be positive definite: smallest eigenvalue is shown"});
-  } else if (!strict && lmin < -1e-12 * scale) {
-    out.push_back({field, lmin, "must be positive semi-definite: smallest eigenvalue is shown"});
-  }
-}
-
-}  // namespace detail
 
 /// Airframe and rotor constants, Table 1 (with ERRATA E1 for d_f and E4 for J_r).
 template <typename Scalar>

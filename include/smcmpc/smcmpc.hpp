@@ -2,8 +2,11 @@
 /// Umbrella header: the whole smcmpc library (no SUNDIALS, no I/O).
 #pragma once
 
+#include "smcmpc/angles.hpp"
+#include "smcmpc/attitude_conversions.hpp"
 #include "smcmpc/attitude_reference.hpp"
 #include "smcmpc/box_qp.hpp"
+#include "smcmpc/config_error.hpp"
 #include "smcmpc/controller.hpp"
 #include "smcmpc/dare.hpp"
 #include "smcmpc/disturbance.hpp"
@@ -12,6 +15,9 @@
 #include "smcmpc/mpc.hpp"
 #include "smcmpc/params.hpp"
 #include "smcmpc/smc.hpp"
+#include "smcmpc/smc_options.hpp"
+#include "smcmpc/smc_sampled.hpp"
+#include "smcmpc/state.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/trajectory.hpp"
 #include "smcmpc/types.hpp"

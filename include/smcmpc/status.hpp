@@ -1,12 +1,11 @@
 /// @file
-/// The status code shared by every step function, and the construction-time ConfigError.
+/// The status code shared by every step function (layer 1). Includes config_error.hpp, the
+/// construction-time ConfigIssue / ConfigError / throw_if_invalid, for the headers that use both.
 #pragma once
 
 #include <cstdint>
-#include <sstream>
-#include <stdexcept>
-#include <string>
-#include <vector>
+
+#include "smcmpc/config_error.hpp"
 
 namespace smcmpc {
 
@@ -63,45 +62,6 @@ constexpr const char* to_string(Status s) noexcept {
       return "no_reference";
   }
   return "unknown";
-}
-
-/// One invalid configuration value: which field, what it was, and why it is rejected.
-struct ConfigIssue {
-  std::string field;   ///< e.g. "quad.mass_kg" or "mpc.R(1,1)"
-  double value = 0.0;  ///< the offending value (plain double, also for AutoDiff scalars)
-  std::string reason;  ///< e.g. "must be > 0"
-
-  /// "quad.mass_kg = -1: must be > 0"
-  std::string message() const {
-    std::ostringstream os;
-    os << field << " = " << value << ": " << reason;
-    return os.str();
-  }
-};
-
-/// Every problem found by a check(); empty means valid. Built at construction time only.
-using ConfigIssues = std::vector<ConfigIssue>;
-
-/// Thrown by constructors (never by step functions) when check() found problems. what() lists
-/// every issue, one per line. Code built with -fno-exceptions calls check() itself instead.
-class ConfigError : public std::invalid_argument {
- public:
-  explicit ConfigError(ConfigIssues issues)
-      : std::invalid_argument(format(issues)), issues_(std::move(issues)) {}
-  const ConfigIssues& issues() const noexcept { return issues_; }
-
- private:
-  static std::string format(const ConfigIssues& issues) {
-    std::string s = "invalid smcmpc configuration:";
-    for (const auto& i : issues) s += "\n  " + i.message();
-    return s;
-  }
-  ConfigIssues issues_;
-};
-
-/// Throws ConfigError if `issues` is not empty. For constructors.
-inline void throw_if_invalid(ConfigIssues issues) {
-  if (!issues.empty()) throw ConfigError(std::move(issues));
 }
 
 }  // namespace smcmpc
