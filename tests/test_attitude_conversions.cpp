@@ -11,6 +11,7 @@
 #include <random>
 
 #include "alloc_counter.hpp"
+#include "smcmpc/dynamics.hpp"  // rotation_EB of Eq. (3), compared with AngleAxis
 #include "test_support.hpp"
 
 namespace smcmpc {
@@ -121,31 +122,6 @@ TYPED_TEST(AttitudeConversionsTest, EulerRoundTripsThroughQuaternionAndMatrix) {
             Mat3<S>(rotation_EB(e.phi_rad, e.theta_rad, e.psi_rad).template cast<S>()), from_R),
         Status::kOk);
     EXPECT_NEAR(double(from_R.psi_rad), double(e.psi_rad), t) << "trial " << trial;
-  }
-}
-
-TEST(AttitudeConversions, WrapAngleIsHalfOpenAtMinusPi) {
-  EXPECT_DOUBLE_EQ(wrap_angle_rad(kPi), kPi);
-  EXPECT_DOUBLE_EQ(wrap_angle_rad(-kPi), kPi);
-  EXPECT_DOUBLE_EQ(wrap_angle_rad(3 * kPi), kPi);
-  EXPECT_NEAR(wrap_angle_rad(-3.0 - 2 * kPi), -3.0, 1e-15);
-  EXPECT_NEAR(wrap_angle_rad(7.0), 7.0 - 2 * kPi, 1e-15);
-  EXPECT_NEAR(wrap_angle_rad(-7.0), -7.0 + 2 * kPi, 1e-15);
-  EXPECT_NEAR(wrap_angle_rad(1000.5), 1000.5 - 318 * kPi, 1e-12);
-  EXPECT_DOUBLE_EQ(wrap_angle_rad(0.25), 0.25);
-  // float(pi) is above pi: the float range is (-float(pi), float(pi)].
-  EXPECT_EQ(wrap_angle_rad(float(-kPi)), float(kPi));
-  EXPECT_EQ(wrap_angle_rad(float(kPi)), float(kPi));
-  EXPECT_NEAR(wrap_angle_rad(float(3 * kPi)), float(kPi), 1e-6);
-  EXPECT_GT(wrap_angle_rad(float(3 * kPi)), -float(kPi));
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(-50.0, 50.0);
-  for (int i = 0; i < 1000; ++i) {
-    const double a = u(rng), w = wrap_angle_rad(a);
-    ASSERT_GT(w, -kPi);
-    ASSERT_LE(w, kPi);
-    const double turns = (a - w) / (2 * kPi);
-    ASSERT_NEAR(turns, std::round(turns), 1e-12);
   }
 }
 

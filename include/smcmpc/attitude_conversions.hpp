@@ -15,7 +15,8 @@
 ///   maps body coordinates to world coordinates, v_W = R_WB v_B.
 /// - Quaternions are Hamilton (i j = k), body to world (v_W = q v_B q*), stored [w, x, y, z] in
 ///   a Vec4. Eigen's `Quaternion(w, x, y, z).toRotationMatrix()` is the same R_WB.
-/// - Yaw psi is returned in (-pi, pi]; roll phi in (-pi, pi]; pitch theta in [-pi/2, pi/2].
+/// - Yaw psi is returned in (-pi, pi] (wrap_pi of angles.hpp, pi rounded to the scalar); roll
+///   phi in (-pi, pi]; pitch theta in [-pi/2, pi/2].
 ///
 /// Euler rates versus body rates: the gyro measures omega_B = [p, q, r], related to the Euler
 /// rates by omega_B = W(phi, theta) [phi_dot, theta_dot, psi_dot] (the kinematics behind Eq. (3)).
@@ -41,7 +42,8 @@
 #include <Eigen/Core>
 #include <cmath>
 
-#include "smcmpc/dynamics.hpp"
+#include "smcmpc/angles.hpp"
+#include "smcmpc/state.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/types.hpp"
 
@@ -70,20 +72,6 @@ struct EstimatorState {
 template <typename Scalar>
 double gimbal_lock_cos() {
   return std::sqrt(ScalarTraits<Scalar>::epsilon());
-}
-
-/// `a` wrapped to (-pi, pi] [rad], pi taken as rounded to the scalar (float(pi) is a little
-/// above pi): pi stays pi, -pi becomes pi.
-template <typename Scalar>
-Scalar wrap_angle_rad(const Scalar& a) noexcept {
-  constexpr double kTwoPi = 2.0 * EIGEN_PI;
-  const double pi_s = value_of(Scalar(EIGEN_PI));
-  const double turns = std::ceil((value_of(a) - pi_s) / kTwoPi);
-  Scalar w = a - Scalar(kTwoPi * turns);
-  // Rounding can leave w a hair outside the range at the seam.
-  if (value_of(w) <= -pi_s) w += Scalar(kTwoPi);
-  if (value_of(w) > pi_s) w -= Scalar(kTwoPi);
-  return w;
 }
 
 /// R_WB of a Hamilton quaternion [w, x, y, z] (normalised here; any length > 0).
@@ -140,13 +128,11 @@ Status euler_from_rotation(const Mat3<Scalar>& R_WB, EulerZYX<Scalar>& out) noex
   out.theta_rad = atan2(-R_WB(2, 0), c_theta);  // Eq. (3): R31 = -s theta
   if (value_of(c_theta) < gimbal_lock_cos<Scalar>()) {
     out.phi_rad = Scalar(0);
-    out.psi_rad = wrap_angle_rad(Scalar(atan2(-R_WB(0, 1), R_WB(1, 1))));  // psi -+ phi
+    out.psi_rad = wrap_pi(Scalar(atan2(-R_WB(0, 1), R_WB(1, 1))));  // psi -+ phi
     return Status::kTiltLimit;
   }
-  out.phi_rad =
-      wrap_angle_rad(Scalar(atan2(R_WB(2, 1), R_WB(2, 2))));  // c theta s phi, c theta c phi
-  out.psi_rad =
-      wrap_angle_rad(Scalar(atan2(R_WB(1, 0), R_WB(0, 0))));  // s psi c theta, c psi c theta
+  out.phi_rad = wrap_pi(Scalar(atan2(R_WB(2, 1), R_WB(2, 2))));  // c theta s phi, c theta c phi
+  out.psi_rad = wrap_pi(Scalar(atan2(R_WB(1, 0), R_WB(0, 0))));  // s psi c theta, c psi c theta
   return Status::kOk;
 }
 
