@@ -233,6 +233,23 @@ TEST(AttitudeConversions, BodyRatesMatchAutoDiffOfTheQuaternionRotation) {
   }
 }
 
+// AutoDiff through the whole round trip: the Jacobian of Euler -> quaternion -> Euler is I.
+TEST(AttitudeConversions, RoundTripJacobianIsIdentityInAutoDiff) {
+  using AD3 = Eigen::AutoDiffScalar<Eigen::Vector3d>;
+  RandomAttitude r(29);
+  for (int trial = 0; trial < 200; ++trial) {
+    const EulerZYX<AD3> e{AD3(r.angle(r.rng), 3, 0), AD3(r.pitch(r.rng), 3, 1),
+                          AD3(r.angle(r.rng), 3, 2)};
+    EulerZYX<AD3> back;
+    ASSERT_EQ(euler_from_quaternion(quaternion_from_euler(e), back), Status::kOk);
+    Eigen::Matrix3d J;
+    J.row(0) = back.phi_rad.derivatives().transpose();
+    J.row(1) = back.theta_rad.derivatives().transpose();
+    J.row(2) = back.psi_rad.derivatives().transpose();
+    EXPECT_MATRIX_NEAR(J, Eigen::Matrix3d::Identity(), 1e-9) << "trial " << trial;
+  }
+}
+
 TYPED_TEST(AttitudeConversionsTest, StateRoundTripsThroughAnEstimate) {
   using S = TypeParam;
   RandomAttitude r(23);
