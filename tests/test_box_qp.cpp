@@ -1,7 +1,9 @@
 // Tests for include/smcmpc/box_qp.hpp (Eq. (62) with the cost of Eq. (61)): every problem of the
 // data file to 1e-10 with the same active set; random SPD problems of sizes 1..40 up to cond 1e8
 // with finite, one-sided and infinite bounds (KKT conditions); brute-force enumeration of all
-// active sets for n <= 8; warm starts; bad inputs; no allocation; float and AutoDiff.
+// active sets for n <= 8; warm starts; bad inputs; the real-time path (acceptance at the cap,
+// one iteration budget over both halves, H^-1 built only by set_hessian, the cold retry never
+// worse than the warm attempt); no allocation; float and AutoDiff. The LDL' kernels: test_ldl.cpp.
 #include "smcmpc/box_qp.hpp"
 
 #include <Eigen/Cholesky>
@@ -560,6 +562,179 @@ TEST(BoxQpStructure, DetectsDecoupling) {
   EXPECT_MATRIX_NEAR(U1, U2, 1e-12);
 }
 
+// ---- the real-time path (issue 13): cap acceptance, one budget, no O(n^3) in solve() ----
+TEST(BoxQpIterationCap, AcceptsTheOptimumReachedOnTheCapWithTheLoopTolerance) {
+  // Diagonal H: the projection of the unconstrained minimiser is the optimum, reached by the
+  // first pass. With max_iter = 1 the cap falls on it; the free gradients h x + g are rounding
+  // (not exactly 0), so an "exactly zero KKT residual" test called most of these capped.
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> h(0.3, 3.0), gg(-4.0, 4.0);
+  for (bool split : {true, false}) {
+    Q5::Settings s;
+    s.max_iter = split ? 2 : 1;  // split: one pass per half
+    s.exploit_decoupling = split;
+    int with_clamp = 0;
+    for (int c = 0; c < 40; ++c) {
+      Q5::Mat H = Q5::Mat::Zero();
+      Q5::Vec g, x;
+      const Q5::Vec l = Q5::Vec::Constant(-1.0), u = Q5::Vec::Constant(1.0);
+      for (int i = 0; i < 6; ++i) {
+        H(i, i) = h(rng);
+        g(i) = gg(rng);
+        x(i) = std::min(1.0, std::max(-1.0, -g(i) / H(i, i)));
+      }
+      with_clamp += (x.array().abs() == 1.0).any() && (x.array().abs() < 1.0).any() ? 1 : 0;
+      Q5 qp(s);
+      ASSERT_EQ(qp.set_hessian(H), Status::kOk);
+      EXPECT_EQ(qp.decoupled(), split);
+      Q5::Vec U;
+      const auto r = qp.solve(g, l, u, U);
+      EXPECT_EQ(r.status, Status::kOk) << "case " << c << " split " << split;
+      EXPECT_LE(r.iterations, s.max_iter);
+      EXPECT_MATRIX_NEAR(U, x, 1e-15);
+    }
+    EXPECT_GT(with_clamp, 20);  // the cap does fall after a clamping pass
+  }
+}
+
+TEST(BoxQpIterationCap, BoundsTheSumOverBothHalves) {
+  // Settings::max_iter caps Result::iterations, summed over the two halves of a split problem.
+  std::mt19937 rng(23);
+  using Q = BoxQp<double, 20>;
+  int capped = 0, both_busy = 0;
+  for (int cap : {2, 3, 5, 8}) {
+    Q::Settings s;
+    s.max_iter = cap;
+    for (int c = 0; c < 25; ++c) {
+      auto p = random_problem<double, 20>(rng, 1e3, false);
+      for (int i = 0; i < 20; ++i)
+        for (int j = 0; j < 20; ++j)
+          if ((i + j) % 2) p.H(i, j) = 0;  // decoupled, as the MPC's H
+      p.H += Q::Mat::Identity();
+      Q qp(s), ref;
+      ASSERT_EQ(qp.set_hessian(p.H), Status::kOk);
+      ASSERT_EQ(ref.set_hessian(p.H), Status::kOk);
+      ASSERT_TRUE(qp.decoupled());
+      Q::Vec U, Uref;
+      const auto r = qp.solve(p.g, p.l, p.u, U);
+      const auto rr = ref.solve(p.g, p.l, p.u, Uref);
+      ASSERT_EQ(rr.status, Status::kOk);
+      EXPECT_LE(r.iterations, cap) << "cap " << cap << " case " << c;
+      EXPECT_TRUE(U.allFinite() && (U.array() >= p.l.array()).all() &&
+                  (U.array() <= p.u.array()).all());
+      capped += r.status == Status::kQpMaxIterations ? 1 : 0;
+      both_busy += rr.iterations > cap ? 1 : 0;
+      if (r.status == Status::kOk) EXPECT_MATRIX_NEAR(U, Uref, 1e-10);
+    }
+  }
+  EXPECT_GT(both_busy, 10);  // problems that need more than the cap do occur
+  EXPECT_GT(capped, 10);
+}
+
+TEST(BoxQpInverse, SolveNeverBuildsTheInverse) {
+  // H^-1 is built by set_hessian() (when H is reused), never by solve(): a step of the MPC
+  // after construction does no O(n^3) work outside its subspace solves.
+  std::mt19937 rng(29);
+  const auto p = random_problem<double, 8>(rng, 1e2, false);
+  auto p2 = p;
+  p2.H += BoxQp<double, 8>::Mat::Identity();
+  BoxQp<double, 8>::Settings s;
+  s.exploit_decoupling = false;
+  BoxQp<double, 8> qp(s);
+  BoxQp<double, 8>::Vec U;
+  ASSERT_EQ(qp.set_hessian(p.H), Status::kOk);
+  EXPECT_TRUE(qp.inverse_stored());  // first H (construction): expected to be reused
+  ASSERT_EQ(qp.solve(p.g, p.l, p.u, U).status, Status::kOk);
+  ASSERT_EQ(qp.set_hessian(p2.H), Status::kOk);  // the previous H served one solve only
+  EXPECT_FALSE(qp.inverse_stored());
+  for (int k = 0; k < 4; ++k) {
+    ASSERT_EQ(qp.solve(p.g, p.l, p.u, U).status, Status::kOk);
+    EXPECT_FALSE(qp.inverse_stored()) << "solve " << k;
+    EXPECT_TRUE((kkt_holds<double, 8>(p2, U, qp.active_set())));
+  }
+  ASSERT_EQ(qp.set_hessian(p.H), Status::kOk);  // p2.H served four solves: this one is kept
+  EXPECT_TRUE(qp.inverse_stored());
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_EQ(qp.solve(p.g, p.l, p.u, U).status, Status::kOk);
+    EXPECT_TRUE((kkt_holds<double, 8>(p, U, qp.active_set())));
+  }
+}
+
+// ---- the cold retry keeps the better point ----
+/// 0.5 x'Hx + g'x in long double (bounds up to 1e200 overflow it in double).
+template <int n>
+long double objective_ld(const Eigen::Matrix<double, n, n>& H, const Eigen::Matrix<double, n, 1>& g,
+                         const Eigen::Matrix<double, n, 1>& x) {
+  using L = long double;
+  const Eigen::Matrix<L, n, 1> xl = x.template cast<L>();
+  return L(0.5) * xl.dot(H.template cast<L>() * xl) + g.template cast<L>().dot(xl);
+}
+
+TEST(BoxQpColdRetry, NeverReturnsAPointWorseThanTheWarmAttempt) {
+  // One bound of huge magnitude (1e100 .. 1e300) per variable, cond(H) 1e7 .. 1e15 and a garbage
+  // warm start: the warm attempt can pass the multiplier test with a free variable not
+  // stationary, and the cold retry (with the iterations left) can end capped at a worse point.
+  // The solver must keep the better one: never above the warm attempt alone (cold_retry =
+  // false) unless the retry's point is certified.
+  constexpr int n = 8;
+  using Q = BoxQp<double, n>;
+  std::mt19937 rng(20261216);
+  std::normal_distribution<double> N(0.0, 1.0);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::uniform_int_distribution<int> junk(-2, 2), kind(0, 1);
+  int retried_uncertified = 0, certified_by_retry = 0, t = 0;
+  for (; t < 2000 && (retried_uncertified < 8 || certified_by_retry < 3); ++t) {
+    const double cond = std::pow(10.0, 7.0 + 4.0 * (U(rng) + 1.0));
+    Problem<double, n> p;
+    p.H = random_spd<double, n>(rng, cond);
+    const double mag = std::pow(10.0, 100.0 + 100.0 * (U(rng) + 1.0));
+    for (int i = 0; i < n; ++i) {
+      p.g(i) = N(rng) * std::pow(10.0, 3.0 * U(rng));
+      double a = U(rng), b = U(rng);
+      const int k = kind(rng);
+      if (k == 0) a *= mag;
+      if (k == 1) b *= mag;
+      p.l(i) = std::min(a, b);
+      p.u(i) = std::max(a, b);
+    }
+    Q::ActiveSet warm;
+    for (int i = 0; i < n; ++i) warm(i) = junk(rng);
+    Q::Settings s;
+    s.exploit_decoupling = false;
+    s.max_iter = 8 + t % 10;
+    Q with(s);
+    s.cold_retry = false;
+    Q without(s);
+    with.set_active_set(warm);
+    without.set_active_set(warm);
+    if (with.set_hessian(p.H) != Status::kOk) continue;
+    ASSERT_EQ(without.set_hessian(p.H), Status::kOk);
+    Q::Vec Uw, Uo;
+    const auto rw = with.solve(p.g, p.l, p.u, Uw);
+    const auto ro = without.solve(p.g, p.l, p.u, Uo);
+    EXPECT_LE(rw.iterations, s.max_iter);
+    ASSERT_TRUE(Uw.allFinite() && (Uw.array() >= p.l.array()).all() &&
+                (Uw.array() <= p.u.array()).all());
+    if (rw.iterations == ro.iterations) {  // no retry (certified, or capped): the same point
+      EXPECT_EQ(rw.status, ro.status);
+      EXPECT_EQ(Uw, Uo);
+      continue;
+    }
+    ASSERT_NE(ro.status, Status::kOk);
+    if (rw.status == Status::kOk) {
+      ++certified_by_retry;
+      continue;
+    }
+    ++retried_uncertified;
+    const long double fw = objective_ld<n>(p.H, p.g, Uw), fo = objective_ld<n>(p.H, p.g, Uo);
+    EXPECT_LE(fw, fo) << "problem " << t << ": kept a point worse than the warm attempt's";
+  }
+  // Both outcomes of the retry occur in this set.
+  EXPECT_GE(retried_uncertified, 8) << t << " problems";
+  EXPECT_GE(certified_by_retry, 3) << t << " problems";
+  RecordProperty("problems", t);
+}
+
 // ---- no allocation ----
 TEST(BoxQpNoMalloc, SetHessianAndSolveDoNotAllocate) {
   std::mt19937 rng(11);
@@ -571,7 +746,7 @@ TEST(BoxQpNoMalloc, SetHessianAndSolveDoNotAllocate) {
   EXPECT_NO_ALLOCATION(s = qp.set_hessian(p.H));
   EXPECT_EQ(s, Status::kOk);
   EXPECT_NO_ALLOCATION(r = qp.solve(p.g, p.l, p.u, U));
-  EXPECT_NO_ALLOCATION(r = qp.solve(p.g, p.l, p.u, U));  // second solve builds the inverse
+  EXPECT_NO_ALLOCATION(r = qp.solve(p.g, p.l, p.u, U));  // with the inverse of set_hessian
   EXPECT_EQ(r.status, Status::kOk);
   BoxQp<double, 20>::Mat H = p.H;
   for (int i = 0; i < 20; ++i)

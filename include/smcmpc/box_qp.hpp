@@ -6,110 +6,34 @@
 /// optimum (every free variable stationary, every bound multiplier of the right sign).
 /// - Warm start: the first subspace minimiser uses the previous active set; its projection onto
 ///   the box is the (feasible) starting point, and the clamped variables join the working set.
-/// - Subspace solves pick the cheaper of two exact formulas: the free block H_FF (factorised
-///   afresh, size |F|) or the Schur complement of the active block of H^-1 (size |W|), whose
-///   columns come from the stored Cholesky factor of H and are cached for as long as H is
-///   unchanged.
+/// - Subspace solves pick the cheapest of three exact formulas: the leading block of the stored
+///   factor (when the free set is the one it was ordered for), the free block H_FF (factorised
+///   afresh, size |F|) or the Schur complement of the active block of H^-1 (size |W|). H^-1 is
+///   built by set_hessian() when the previous H served more than one solve (and on the first
+///   call): solve() itself never does O(n^3) work beyond its subspace solves.
+/// - Iteration cap: Settings::max_iter bounds Result::iterations, over both halves when split.
 /// - Decoupled H: when H(even, odd) = 0 exactly (the paper's MPC: u_x and u_y do not interact),
 ///   set_hessian() detects it and solves two independent n/2 problems.
 /// Only the lower triangle of H (i >= j) is used; the whole matrix is checked for NaN/Inf.
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <type_traits>
 
+#include "smcmpc/detail/ldl.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/types.hpp"
 
 namespace smcmpc {
 namespace detail {
 
-/// Fast allFinite for plain floating-point matrices, value-wise for AutoDiff.
-template <typename Derived>
-bool all_finite_fast(const Eigen::MatrixBase<Derived>& m) {
-  if constexpr (std::is_floating_point_v<typename Derived::Scalar>) {
-    return m.allFinite();
-  } else {
-    return all_finite(m);
-  }
-}
-
-/// In-place right-looking LDL' factorisation (square-root free Cholesky) of the leading k x k
-/// block of A (lower triangle read and written): A = L D L' with L unit lower (stored below the
-/// diagonal), D on the diagonal, dinv = 1 ./ D. False if a pivot is not > tiny (or not finite).
-/// No square roots: one division per pivot is the whole latency chain.
-template <typename S, int m>
-bool ldlt_lower(Eigen::Matrix<S, m, m>& A, Eigen::Matrix<S, m, 1>& dinv, int k,
-                const S& tiny) noexcept {
-  for (int c = 0; c < k; ++c) {
-    const S d = A(c, c);
-    if (!(d > tiny) || !is_finite(d)) return false;
-    const S r = S(1) / d;
-    dinv(c) = r;
-    for (int j = c + 1; j < k; ++j) {
-      const S ljc = A(j, c) * r;
-      for (int i = j; i < k; ++i) A(i, j) -= A(i, c) * ljc;
-    }
-    for (int i = c + 1; i < k; ++i) A(i, c) *= r;
-  }
-  return true;
-}
-
-/// Two independent LDL' factorisations of full size m, interleaved step by step so that the
-/// processor overlaps their (latency-bound) pivot chains.
-template <typename S, int m>
-void ldlt_lower_pair(Eigen::Matrix<S, m, m>& A0, Eigen::Matrix<S, m, 1>& d0, const S& tiny0,
-                     bool& ok0, Eigen::Matrix<S, m, m>& A1, Eigen::Matrix<S, m, 1>& d1,
-                     const S& tiny1, bool& ok1) noexcept {
-  ok0 = ok1 = true;
-  for (int c = 0; c < m; ++c) {
-    const S p0 = A0(c, c), p1 = A1(c, c);
-    if (!(p0 > tiny0)) ok0 = false;
-    if (!(p1 > tiny1)) ok1 = false;
-    const S r0 = ok0 ? S(1) / p0 : S(0), r1 = ok1 ? S(1) / p1 : S(0);
-    d0(c) = r0;
-    d1(c) = r1;
-    for (int j = c + 1; j < m; ++j) {
-      const S l0 = A0(j, c) * r0, l1 = A1(j, c) * r1;
-      for (int i = j; i < m; ++i) A0(i, j) -= A0(i, c) * l0, A1(i, j) -= A1(i, c) * l1;
-    }
-    for (int i = c + 1; i < m; ++i) A0(i, c) *= r0, A1(i, c) *= r1;
-  }
-  for (int c = 0; c < m; ++c) {
-    if (!is_finite(A0(c, c)) || !is_finite(d0(c))) ok0 = false;
-    if (!is_finite(A1(c, c)) || !is_finite(d1(c))) ok1 = false;
-  }
-}
-
-/// Solves L D L' z = b in place with the leading k x k block of an ldlt_lower factor.
-template <typename S, int m>
-void ldlt_solve(const Eigen::Matrix<S, m, m>& L, const Eigen::Matrix<S, m, 1>& dinv, int k,
-                Eigen::Matrix<S, m, 1>& b) noexcept {
-  for (int c = 0; c < k; ++c) {  // L y = b, column oriented
-    const S y = b(c);
-    for (int i = c + 1; i < k; ++i) b(i) -= L(i, c) * y;
-  }
-  for (int c = 0; c < k; ++c) b(c) *= dinv(c);  // D
-  for (int c = k - 1; c >= 0; --c) {            // L' z = y, row oriented (no reduction chain)
-    const S z = b(c);
-    for (int p = 0; p < c; ++p) b(p) -= L(c, p) * z;
-  }
-}
-
-/// y = A x + b for small fixed sizes, as column updates (Eigen would call its GEMV kernel).
-template <typename S, int m>
-void mat_vec_add(const Eigen::Matrix<S, m, m>& A, const Eigen::Matrix<S, m, 1>& x,
-                 const Eigen::Matrix<S, m, 1>& b, Eigen::Matrix<S, m, 1>& y) noexcept {
-  y = b;
-  for (int j = 0; j < m; ++j) y += A.col(j) * x(j);
-}
-
-/// One box QP of fixed size m: the Hessian, a Cholesky factor of it in a working-set order, the
-/// lazily cached inverse and the active-set iteration.
+/// One box QP of fixed size m: the Hessian, an LDL' factor of it in a working-set order, its
+/// inverse (built by finish_factor() when H is reused, never by solve()) and the active-set
+/// iteration.
 template <typename S, int m>
 class BoxQpCore {
  public:
@@ -119,7 +43,8 @@ class BoxQpCore {
   /// Per-variable state in the working set.
   enum : std::int8_t { kFree = 0, kLower = -1, kUpper = 1, kFixed = 2 };
 
-  /// The Hessian buffer (symmetric); fill it, then call prepare() and factorize().
+  /// The Hessian buffer (symmetric); fill it, then call prepare() and factorize() (or factor the
+  /// buffers of factor() yourself and call finish_factor()).
   Mat& hessian() noexcept { return H_; }
   const Mat& hessian() const noexcept { return H_; }
 
@@ -146,41 +71,66 @@ class BoxQpCore {
     for (int i = 0; i < m; ++i) dmax = std::max(dmax, abs_(H_(i, i)));
     h_scale_ = dmax;
     tiny_ = S(m) * Eigen::NumTraits<S>::epsilon() * dmax;
-    inv_cached_.fill(false);
     hinv_full_ = false;
+    // The previous H served more than one solve (or this is the first H): expect the same of this
+    // one and pay for its inverse here, in set_hessian(), not in solve().
+    want_inverse_ = never_factored_ || solves_ >= 2;
+    never_factored_ = false;
     solves_ = 0;
   }
   Mat& factor() noexcept { return L_; }
   Vec& factor_dinv() noexcept { return linv_; }
   const S& pivot_tolerance() const noexcept { return tiny_; }
-  void set_status(Status s) noexcept { status_ = s; }
 
-  /// Factorises alone (see ldlt_lower_pair for two at once).
-  Status factorize() noexcept {
-    status_ = ldlt_lower<S, m>(L_, linv_, m, tiny_) ? Status::kOk : Status::kQpNotPositiveDefinite;
+  /// Factorises alone (see ldlt_lower_pair for two at once), then finish_factor().
+  Status factorize() noexcept { return finish_factor(ldlt_lower<S, m>(L_, linv_, m, tiny_)); }
+
+  /// After the factorisation of factor(): records its status and, when prepare() expects H to
+  /// be reused, builds H^-1 from the factor (m solves, about 2 m^3 / 3 multiply-adds) so that
+  /// solve() never does O(m^3) work of its own.
+  Status finish_factor(bool ok) noexcept {
+    status_ = ok ? Status::kOk : Status::kQpNotPositiveDefinite;
+    if (ok && want_inverse_) build_inverse();
     return status_;
   }
+  /// True when H^-1 is stored (the dual subspace formula is then available to solve()).
+  bool has_inverse() const noexcept { return hinv_full_; }
 
   Status status() const noexcept { return status_; }
 
   /// Solves with bounds already validated (l <= u, no NaN, l < +inf, u > -inf) and finite g.
   /// `state` holds the warm-start working set on entry (kLower/kUpper/other) and the final one
-  /// on exit. x is written feasible. Returns the number of subspace solves in `iterations`.
+  /// on exit. x is written feasible. `iterations` returns the number of subspace solves, at most
+  /// max(max_iter, 1) including the cold retry. Never builds H^-1 or any other O(m^3) object:
+  /// its work is at most that many subspace solves (see subspace_minimizer).
   Status solve(const Vec& g, const Vec& l, const Vec& u, Vec& x, State& state, int max_iter,
-               int& iterations, S& kkt) noexcept {
-    Status st = solve_once(g, l, u, x, state, max_iter, iterations, kkt);
+               bool cold_retry, int& iterations, S& kkt) noexcept {
+    ++solves_;
+    const int cap = max_iter < 1 ? 1 : max_iter;  // x is written by the first pass
+    Status st = solve_once(g, l, u, x, state, cap, iterations, kkt);
     if (st == Status::kOk && !stationary(g, x, kkt)) {
       // A warm start on a bound of huge magnitude (or a garbage working set) can leave the
       // subspace solve without significant digits: the multiplier test passes while a free
-      // variable is not stationary. Found by fuzzing; retry once from a cold start with the
-      // iterations left, and never report kOk for a non-stationary point.
-      if (iterations < max_iter) {
+      // variable is not stationary. Found by fuzzing. Never report kOk for such a point; retry
+      // once from a cold start with the iterations left and keep the better of the two: a
+      // certified (kOk, stationary) cold point, else the lower objective (both are feasible).
+      st = Status::kQpMaxIterations;
+      if (cold_retry && iterations < cap) {
+        xw_ = x;
+        const State state_w = state;
+        const S kkt_w = kkt;
         for (int i = 0; i < m; ++i) state[i] = kFree;
         int more = 0;
-        st = solve_once(g, l, u, x, state, max_iter - iterations, more, kkt);
+        const Status sc = solve_once(g, l, u, x, state, cap - iterations, more, kkt);
         iterations += more;
+        if (sc == Status::kOk && stationary(g, x, kkt)) {
+          st = Status::kOk;
+        } else if (!(objective(g, x) < objective(g, xw_))) {
+          x = xw_;
+          state = state_w;
+          kkt = kkt_w;
+        }
       }
-      if (st == Status::kOk && !stationary(g, x, kkt)) st = Status::kQpMaxIterations;
     }
     return st;
   }
@@ -199,13 +149,17 @@ class BoxQpCore {
     return value_of(kkt) <= std::sqrt(eps) * scale;
   }
 
+  /// 0.5 x'Hx + g'x (Eq. (61)'s cost without its constant), for choosing between two points.
+  S objective(const Vec& g, const Vec& x) noexcept {
+    mat_vec_add<S, m>(H_, x, g, tmp_);  // Hx + g
+    return S(0.5) * (x.dot(tmp_) + g.dot(x));
+  }
+
   Status solve_once(const Vec& g, const Vec& l, const Vec& u, Vec& x, State& state, int max_iter,
                     int& iterations, S& kkt) noexcept {
     using std::abs;
     iterations = 0;
     const S eps = Eigen::NumTraits<S>::epsilon();
-    // H used again: cache its whole inverse (the fixed-H case of ERRATA E7).
-    if (++solves_ == 2) build_inverse();
     // Working set from the warm start: keep only the bounds that exist.
     S gmax(0);
     for (int i = 0; i < m; ++i) {
@@ -225,6 +179,7 @@ class BoxQpCore {
     Status st = Status::kQpMaxIterations;
     bool first = true;
     const int cap = max_iter < 1 ? 1 : max_iter;  // x is written by the first pass
+    S tol(0);  // the loop's tolerance on the KKT conditions, set at each multiplier test
     while (iterations < cap) {
       ++iterations;
       subspace_minimizer(g, l, u, state, xs_);  // x* on the current working set
@@ -283,7 +238,7 @@ class BoxQpCore {
       S worst_v(0), xmax(0);
       kkt = kkt_pass(x, state, worst, worst_v, xmax);
       // Tolerance on a multiplier's sign: a few ulps of the gradient's size.
-      const S tol = S(4 * m) * eps * (gmax + h_scale_ * xmax);
+      tol = S(4 * m) * eps * (gmax + h_scale_ * xmax);
       if (worst < 0 || !(worst_v > tol)) {
         st = Status::kOk;
         break;
@@ -295,9 +250,11 @@ class BoxQpCore {
       int worst = -1;
       S worst_v(0), xmax(0);
       kkt = kkt_pass(x, state, worst, worst_v, xmax);
-      // The cap can fall on the pass that reached the optimum (e.g. every variable clamped by
-      // the projection with the right multiplier signs): then it is solved.
-      if (kkt == S(0)) st = Status::kOk;
+      // The cap can fall on a pass that reached the optimum (e.g. the projection of the
+      // unconstrained minimiser when H is diagonal): accept it with the loop's own tolerance,
+      // applied to the whole KKT residual (free gradients and wrong-sign multipliers).
+      tol = S(4 * m) * eps * (gmax + h_scale_ * xmax);
+      if (!(kkt > tol)) st = Status::kOk;
     }
     return st;
   }
@@ -314,21 +271,15 @@ class BoxQpCore {
     for (int a = 0; a < m; ++a) z(perm_[a]) = tmp_(a);
   }
 
+  /// H^-1 column by column from the stored factor (called by finish_factor(), never by solve()).
   void build_inverse() noexcept {
-    for (int j = 0; j < m; ++j) inv_col(j);
-    hinv_full_ = true;
-  }
-
-  /// Column j of H^-1, from the stored factor; cached while H is unchanged.
-  const S* inv_col(int j) noexcept {
-    if (!inv_cached_[j]) {
+    for (int j = 0; j < m; ++j) {
       e_.setZero();
       e_(j) = S(1);
       full_solve(e_, col_);
       Hinv_.col(j) = col_;
-      inv_cached_[j] = true;
     }
-    return Hinv_.col(j).data();
+    hinv_full_ = true;
   }
 
   /// Unconstrained minimiser -H^-1 g (once per solve).
@@ -349,7 +300,7 @@ class BoxQpCore {
   /// x* = argmin 0.5 x'Hx + g'x s.t. x_W = bound_W (W = variables not kFree).
   void subspace_minimizer(const Vec& g, const Vec& l, const Vec& u, const State& state,
                           Vec& xs) noexcept {
-    int nw = 0, nf = 0, uncached = 0;
+    int nw = 0, nf = 0;
     bool prefix = true;  // free set equals the one the factor was ordered for
     for (int i = 0; i < m; ++i) {
       const bool fr = state[i] == kFree;
@@ -358,7 +309,6 @@ class BoxQpCore {
         fidx_[nf++] = i;
       } else {
         widx_[nw++] = i;
-        uncached += inv_cached_[i] ? 0 : 1;
       }
     }
     if (nw == 0) {
@@ -366,12 +316,14 @@ class BoxQpCore {
       xs = x0_;
       return;
     }
-    // Cost estimates (multiply-adds; triangular solves are latency-bound, weight 2).
+    // Cost estimates (multiply-adds; triangular solves are latency-bound, weight 2). The dual
+    // formula needs the stored H^-1: without it (H not reused) it is not a candidate. Worst case
+    // of one call: min(|F|, |W|)^3 / 6 for a fresh factor plus O(m^2).
     const int cost_prefix = prefix ? 2 * nf * nf + nf * nw : 1 << 30;
     const int cost_free = nf * nf * nf / 6 + 2 * nf * nf + nf * nw + nf * nf / 2;
-    const int cost_dual = uncached * 2 * m * m +
-                          (x0_valid_ ? 0 : (hinv_full_ ? m * m / 2 : 2 * m * m)) +
-                          nw * nw * nw / 6 + 2 * nw * nw + nw * m;
+    const int cost_dual =
+        hinv_full_ ? (x0_valid_ ? 0 : m * m / 2) + nw * nw * nw / 6 + 2 * nw * nw + nw * m
+                   : 1 << 30;
     if (cost_prefix <= cost_free && cost_prefix <= cost_dual) {
       // Leading block of the permuted factor = chol(H_FF): x_F = -H_FF^-1 (g_F + H_FW b_W).
       for (int i = 0; i < m; ++i) {
@@ -404,7 +356,7 @@ class BoxQpCore {
       // Active block of H^-1: x = x0 - Hinv(:,W) mu with Hinv_WW mu = x0_W - b_W.
       ensure_x0(g);
       for (int b = 0; b < nw; ++b) {
-        const S* col = inv_col(widx_[b]);
+        const S* col = Hinv_.col(widx_[b]).data();
         for (int a = b; a < nw; ++a) W_(a, b) = col[widx_[a]];
         const int w = widx_[b];
         rhs_(b) = x0_(w) - bound_of(l, u, state[w], w);
@@ -456,7 +408,6 @@ class BoxQpCore {
   Mat L_ = Mat::Identity();  // P' H P = L L', P from perm_
   Vec linv_ = Vec::Ones();
   Mat Hinv_ = Mat::Zero();
-  std::array<bool, m> inv_cached_{};
   std::array<bool, m> ffree_{};  // free in the factor's order (the leading block)
   std::array<int, m> perm_{};
   Mat W_ = Mat::Zero();  // reduced system factor
@@ -468,13 +419,16 @@ class BoxQpCore {
   Vec tmp_ = Vec::Zero();
   Vec e_ = Vec::Zero();
   Vec col_ = Vec::Zero();
+  Vec xw_ = Vec::Zero();  // the warm attempt's point while the cold retry runs
   std::array<int, m> fidx_{}, widx_{};
   S h_scale_ = S(1);
   S tiny_ = S(0);
   int nprefix_ = m;
-  int solves_ = 0;
+  int solves_ = 0;  // solve() calls since the last prepare()
   bool x0_valid_ = false;
   bool hinv_full_ = false;
+  bool want_inverse_ = true;
+  bool never_factored_ = true;
   Status status_ = Status::kInvalidArgument;
 };
 
@@ -495,8 +449,17 @@ class BoxQp {
   using ActiveSet = Eigen::Matrix<int, n, 1>;
 
   struct Settings {
-    int max_iter = 4 * n + 20;       ///< cap on subspace solves per solve() (per half if split)
+    /// Cap on the subspace solves of one solve() call, counted as Result::iterations counts
+    /// them: summed over both halves when the problem is split, the cold retry included. So
+    /// Result::iterations <= max_iter, except that every problem solved takes at least one
+    /// subspace solve (values below 1, or below 2 when split, act as that minimum). When split,
+    /// the first half (u_x in the MPC) may use up to max_iter - 1, the second half the rest.
+    int max_iter = 4 * n + 20;
     bool exploit_decoupling = true;  ///< split into two n/2 problems when H(even, odd) = 0
+    /// When a warm-started result passes the multiplier test but a free variable is not
+    /// stationary (lost digits), retry once from a cold start with the iterations left and keep
+    /// the better point. Off: such a result is returned as kQpMaxIterations at once.
+    bool cold_retry = true;
   };
   struct Result {
     Status status;   ///< kOk, kQpMaxIterations, kQpNotPositiveDefinite, kNonFiniteInput,
@@ -549,10 +512,10 @@ class BoxQp {
           detail::ldlt_lower_pair<S, kHalf>(
               half_[0].factor(), half_[0].factor_dinv(), half_[0].pivot_tolerance(), ok0,
               half_[1].factor(), half_[1].factor_dinv(), half_[1].pivot_tolerance(), ok1);
-          const Status st = ok0 && ok1 ? Status::kOk : Status::kQpNotPositiveDefinite;
-          half_[0].set_status(st);
-          half_[1].set_status(st);
-          return hess_status_ = st;
+          const bool ok = ok0 && ok1;
+          (void)half_[0].finish_factor(ok);
+          (void)half_[1].finish_factor(ok);
+          return hess_status_ = ok ? Status::kOk : Status::kQpNotPositiveDefinite;
         }
       }
     }
@@ -602,7 +565,12 @@ class BoxQp {
         }
         int it = 0;
         S kkt(0);
-        const Status s = half_[p].solve(hg_, hl_, hu_, hx_, hstate_, settings_.max_iter, it, kkt);
+        // One budget for both halves (Settings::max_iter): the first leaves one solve for the
+        // second, the second gets what the first left.
+        const int cap = std::max(1, settings_.max_iter);
+        const int budget = std::max(1, (p == 0 ? cap - 1 : cap) - it_total);
+        const Status s =
+            half_[p].solve(hg_, hl_, hu_, hx_, hstate_, budget, settings_.cold_retry, it, kkt);
         for (int a = 0; a < kHalf; ++a) {
           U(2 * a + p) = hx_(a);
           state_[2 * a + p] = hstate_[a];
@@ -614,8 +582,8 @@ class BoxQp {
       res.iterations = it_total;
       res.status = worst;
     } else {
-      res.status = full_.solve(g, lower, upper, U, state_, settings_.max_iter, res.iterations,
-                               res.kkt_residual);
+      res.status = full_.solve(g, lower, upper, U, state_, settings_.max_iter, settings_.cold_retry,
+                               res.iterations, res.kkt_residual);
     }
     if (!all_finite(U)) {  // cannot happen for valid data; never hand out NaN
       safe_point(lower, upper, U);
@@ -646,6 +614,12 @@ class BoxQp {
 
   /// True when the last set_hessian() found H(even, odd) = 0 and split the problem.
   bool decoupled() const noexcept { return split_; }
+  /// True when set_hessian() stored H^-1 (it does when the previous H served more than one
+  /// solve, and on the first call); solve() never builds it. For tests and diagnostics.
+  bool inverse_stored() const noexcept {
+    if (kSplittable && split_) return half_[0].has_inverse() && half_[1].has_inverse();
+    return full_.has_inverse();
+  }
   const Settings& settings() const noexcept { return settings_; }
 
  private:
