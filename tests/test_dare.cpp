@@ -2,7 +2,8 @@
 // exact solutions (Benner, Laub, Mehrmann, "A collection of benchmark examples for the numerical
 // solution of algebraic Riccati equations II: discrete-time case", SPC 95_23, 1995: the DAREX
 // examples 1, 5, 12, 13, 15, and 6, 7, 9 without a closed form), the paper's 4x4 system against
-// every P in the data file, random stabilisable systems, the failure statuses and no allocation.
+// every P in the data file, random stabilisable systems, the failure statuses, the residual
+// tolerance and the caps on every loop (DareSettings), and no allocation.
 #include "smcmpc/dare.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -338,6 +339,65 @@ TEST(DareStatus, BadArguments) {
   DareSettings one;
   one.max_iter = 1;
   EXPECT_EQ((solve_dare<double, 4, 2>(A, B, Q, R, one).status), Status::kDareNotConverged);
+}
+
+// ---- the real-time path (issue 13): residual held to a tolerance, every loop capped ----
+TEST(DareStatus, ResidualIsHeldToItsTolerance) {
+  // A loose iteration tolerance stops the doubling after a step or two: P has stopped
+  // "changing" by that measure but does not solve Eq. (60). That is not kOk.
+  const Mat4<double> A = paper_A(0.01), Q = 100.0 * Mat4<double>::Identity();
+  const auto B = paper_B(0.0981);
+  const Mat2<double> R = Mat2<double>::Identity();
+  DareSettings loose;
+  loose.tol = 0.5;
+  const auto r = solve_dare<double, 4, 2>(A, B, Q, R, loose);
+  EXPECT_LE(r.iterations, 3);
+  EXPECT_GT(r.relative_residual, loose.residual_tol);
+  EXPECT_EQ(r.status, Status::kDareNotConverged);
+  EXPECT_TRUE(all_finite(r.P));
+  // The same system with the default settings meets a tolerance of 0 (raised to 1e3 eps).
+  DareSettings strict;
+  strict.residual_tol = 0.0;
+  const auto rs = solve_dare<double, 4, 2>(A, B, Q, R, strict);
+  EXPECT_EQ(rs.status, Status::kOk);
+  EXPECT_LE(rs.relative_residual, 1e3 * std::numeric_limits<double>::epsilon());
+  // float: the floor is 1e3 eps of float; the paper system meets it.
+  const auto rf =
+      solve_dare<float, 4, 2>(paper_A(0.01f), paper_B(0.0981f), 100.0f * Mat4<float>::Identity(),
+                              Mat2<float>::Identity(), strict);
+  EXPECT_EQ(rf.status, Status::kOk);
+}
+
+TEST(DareStatus, ClassificationWorkIsBoundedByTheSettings) {
+  // The paper's A with Q = 0: P = 0 "converges" at once, A - BK = A is not stable, and the
+  // classification must run: stabilisability (a dozen doublings; with a cap of 3 it is not shown
+  // and the answer is kNotStabilizable), then detectability, whose doubling neither converges
+  // nor overflows (unit-circle modes): it runs to its cap.
+  const Mat4<double> A = paper_A(0.01);
+  const auto B = paper_B(0.0981);
+  const Mat2<double> R = Mat2<double>::Identity();
+  for (int cap : {3, 20, 200}) {
+    DareSettings s;
+    s.classify_max_iter = cap;
+    const auto r = solve_dare<double, 4, 2>(A, B, Mat4<double>::Zero(), R, s);
+    EXPECT_NE(r.status, Status::kOk);
+    EXPECT_LE(r.iterations, s.max_iter);
+    EXPECT_LE(r.classify_iterations, 2 * cap) << "cap " << cap;
+    if (cap < 100) EXPECT_GE(r.classify_iterations, cap) << "a doubling runs to its cap";
+    // With the default cap the detectability doubling overflows first (188 in all here).
+    if (cap == 200) EXPECT_EQ(r.status, Status::kNotDetectable);
+  }
+  // A good system never classifies.
+  const auto ok = solve_dare<double, 4, 2>(A, B, 100.0 * Mat4<double>::Identity(), R);
+  EXPECT_EQ(ok.status, Status::kOk);
+  EXPECT_EQ(ok.classify_iterations, 0);
+  // max_squarings bounds the stability certificate: with none, rho(A - BK) = 0.99 cannot be
+  // shown below 1, so the paper system is not certified.
+  DareSettings none;
+  none.max_squarings = 0;
+  const auto rn = solve_dare<double, 4, 2>(A, B, 100.0 * Mat4<double>::Identity(), R, none);
+  EXPECT_NE(rn.status, Status::kOk);
+  EXPECT_LE(rn.classify_iterations, 2 * none.classify_max_iter);
 }
 
 TEST(DareNoMalloc, SolveDoesNotAllocate) {

@@ -5,26 +5,43 @@
 ///
 /// Method: the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin 2005), which converges
 /// quadratically to the stabilising solution, followed by an a-posteriori certificate (closed loop
-/// A - BK Schur stable by repeated squaring) and the relative residual. Stabilisability and
-/// detectability are decided only when needed (a failed iteration, or a singular Q), by the same
-/// doubling on the auxiliary equations with Q = I (resp. the dual with G = Q): no eigenvalue
-/// solver, bounded work. B = 0 with an unstable A exits at once. See docs/solvers.md.
+/// A - BK Schur stable by repeated squaring) and the relative residual, held to
+/// DareSettings::residual_tol. Stabilisability and detectability are decided only when needed (a
+/// failed iteration, or a singular Q), by the same doubling on the auxiliary equations with Q = I
+/// (resp. the dual with G = Q): no eigenvalue solver. B = 0 with an unstable A exits at once. Every
+/// loop is capped by a DareSettings field (see there); docs/solvers.md states the work.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
+#include "smcmpc/detail/ldl.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/types.hpp"
 
 namespace smcmpc {
 
+/// Caps and tolerances of solve_dare. Each loop is bounded by one field:
+/// - the SDA iteration for P: max_iter doublings;
+/// - each of the two classification doublings (stabilisability, detectability; run only after a
+///   failure or for a singular Q): classify_max_iter doublings each;
+/// - each Schur-stability certificate (at most four per call): max_squarings squarings.
 struct DareSettings {
-  int max_iter = 100;  ///< cap on doubling steps
-  double tol = 1e-15;  ///< relative change of P that ends the iteration (raised to 8 eps of S)
+  int max_iter = 100;  ///< cap on the SDA's doubling steps (DareResult::iterations)
+  double tol = 1e-15;  ///< relative change of P that ends the SDA (raised to 8 eps of S)
+  /// Largest accepted relative residual of Eq. (60) (DareResult::relative_residual), raised to 1e3
+  /// eps of S (1.2e-4 for float); a converged P above it gives kDareNotConverged.
+  double residual_tol = 1e-10;
+  /// Cap on the doublings of each classification (DareResult::classify_iterations <= 2x this). A
+  /// system not shown stabilisable (detectable) within it is reported kNotStabilizable
+  /// (kNotDetectable): at 200 that misjudges only modes within about 1e-58 of the unit circle.
+  int classify_max_iter = 200;
+  /// Cap on the squarings of one certificate rho(M) < 1 (shown by ||M^(2^k)||_inf < 1/2 for some k
+  /// <= max_squarings); not shown within the cap counts as not stable.
+  int max_squarings = 64;
 };
 
 template <typename S, int nx, int nu>
@@ -33,44 +50,132 @@ struct DareResult {
   Eigen::Matrix<S, nu, nx> K;  ///< K = (R + B'PB)^-1 B'PA; u = -K x stabilises
   Status status;               ///< kOk, kNonFiniteInput, kInvalidArgument (Q not PSD / R not PD),
                                ///< kNotStabilizable, kNotDetectable, kDareNotConverged
-  int iterations;              ///< doubling steps taken
+  int iterations;              ///< SDA doubling steps taken (<= DareSettings::max_iter)
+  int classify_iterations;     ///< classification doublings (<= 2 DareSettings::classify_max_iter)
   S relative_residual;         ///< ||A'PA - A'PBK + Q - P||_F / ||P||_F (Eq. (60), ERRATA E2)
 };
 
 namespace detail {
 
-/// Spectral radius < 1, certified by repeated squaring (bounded: at most 64 squarings).
+/// Solves W Y = Y in place for a fixed n x n W (overwritten by its LU factors) and k right-hand
+/// sides: Gaussian elimination with partial pivoting, n^3 / 3 + k n^2 multiply-adds. False for a
+/// zero or non-finite pivot (Y is then partly overwritten). Eigen's PartialPivLU does the same
+/// but instantiates its blocked, dynamic-size kernels: several seconds of compile time per file.
+template <typename S, int n, int k>
+bool lu_solve_in_place(Eigen::Matrix<S, n, n>& W, Eigen::Matrix<S, n, k>& Y) noexcept {
+  using std::abs;
+  for (int c = 0; c < n; ++c) {
+    int p = c;
+    S best = abs(W(c, c));
+    for (int r = c + 1; r < n; ++r) {
+      const S v = abs(W(r, c));
+      if (v > best) best = v, p = r;
+    }
+    if (!(best > S(0)) || !is_finite(best)) return false;
+    if (p != c) {
+      W.row(p).swap(W.row(c));
+      Y.row(p).swap(Y.row(c));
+    }
+    const S inv = S(1) / W(c, c);
+    for (int r = c + 1; r < n; ++r) {
+      const S f = W(r, c) * inv;
+      for (int j = c + 1; j < n; ++j) W(r, j) -= f * W(c, j);
+      for (int j = 0; j < k; ++j) Y(r, j) -= f * Y(c, j);
+    }
+  }
+  for (int c = n - 1; c >= 0; --c) {  // U Y = Y
+    const S inv = S(1) / W(c, c);
+    for (int j = 0; j < k; ++j) {
+      S v = Y(c, j);
+      for (int q = c + 1; q < n; ++q) v -= W(c, q) * Y(q, j);
+      Y(c, j) = v * inv;
+    }
+  }
+  return true;
+}
+
+/// X = M^-1 Y for a symmetric positive definite M (lower triangle read), through the LDL' kernel
+/// of ldl.hpp, column by column. False when a pivot is not > tiny (M not positive definite).
+template <typename S, int n, int k>
+bool spd_solve(Eigen::Matrix<S, n, n> M, const Eigen::Matrix<S, n, k>& Y, Eigen::Matrix<S, n, k>& X,
+               const S& tiny) noexcept {
+  Eigen::Matrix<S, n, 1> dinv, col;
+  if (!ldlt_lower<S, n>(M, dinv, n, tiny)) return false;
+  for (int j = 0; j < k; ++j) {
+    col = Y.col(j);
+    ldlt_solve<S, n>(M, dinv, n, col);
+    X.col(j) = col;
+  }
+  return true;
+}
+
+/// Semidefiniteness of a symmetric M by an LDL' with diagonal pivoting (largest remaining
+/// diagonal first): `psd` false when a pivot is below -tol or, once every remaining diagonal is
+/// within tol of 0, an entry of the remaining block is larger than tol (a negative 2x2 minor).
+/// Returns the number of pivots above tol: n when M is positive definite.
+template <int n>
+int psd_rank(Eigen::Matrix<double, n, n> M, double tol, bool& psd) noexcept {
+  psd = true;
+  for (int c = 0; c < n; ++c) {
+    int p = c;
+    for (int r = c + 1; r < n; ++r) {
+      if (M(r, r) > M(p, p)) p = r;
+    }
+    if (!(M(p, p) > tol)) {
+      for (int j = c; j < n; ++j) {
+        for (int i = c; i < n; ++i) {
+          if (!(std::abs(M(i, j)) <= tol)) psd = false;
+        }
+      }
+      return c;
+    }
+    if (p != c) {  // symmetric permutation
+      M.row(p).swap(M.row(c));
+      M.col(p).swap(M.col(c));
+    }
+    const double inv = 1.0 / M(c, c);
+    for (int j = c + 1; j < n; ++j) {
+      const double f = M(j, c) * inv;
+      for (int i = c + 1; i < n; ++i) M(i, j) -= M(i, c) * f;
+    }
+  }
+  return n;
+}
+
+/// Spectral radius < 1, certified by repeated squaring (at most max_squarings squarings).
 template <int nx>
-bool schur_stable(Eigen::Matrix<double, nx, nx> M) noexcept {
-  for (int k = 0; k < 64; ++k) {
+bool schur_stable(Eigen::Matrix<double, nx, nx> M, int max_squarings) noexcept {
+  for (int k = 0;; ++k) {                                        // M = M0^(2^k)
     const double nrm = M.cwiseAbs().rowwise().sum().maxCoeff();  // infinity norm
     if (!std::isfinite(nrm) || nrm > 1e100) return false;
     if (nrm < 0.5) return true;
+    if (k >= max_squarings) return false;
     const Eigen::Matrix<double, nx, nx> M2 = M * M;
     M = M2;
   }
-  return false;
 }
 
 /// Rank test by doubling (in double): true when X = A'X(I + G X)^-1 A + H, with G, H >= 0 and
 /// H > 0, has a stabilising solution, i.e. (I + G X)^-1 A is Schur stable. With G = BB' and H = I
 /// this is exactly "(A, B) stabilisable"; with A', G = Q, H = I it is "(A, Q^1/2) detectable".
-/// Bounded: at most max_iter doublings; divergence stops at the first non-finite value.
+/// Bounded: at most max_iter doublings (added to `count`); divergence stops at the first non-finite
+/// value. Not converged within max_iter counts as no stabilising solution.
 template <int nx>
 bool doubling_stabilising(const Eigen::Matrix<double, nx, nx>& A,
-                          const Eigen::Matrix<double, nx, nx>& G, int max_iter) noexcept {
+                          const Eigen::Matrix<double, nx, nx>& G, int max_iter, int max_squarings,
+                          int& count) noexcept {
   using M = Eigen::Matrix<double, nx, nx>;
   const M I = M::Identity();
   M Ak = A, Gk = G, Hk = I, W, T, dH;
-  Eigen::Matrix<double, nx, 2 * nx> rhs, Y;
+  Eigen::Matrix<double, nx, 2 * nx> Y;
   bool converged = false;
   for (int k = 0; k < max_iter && !converged; ++k) {
+    ++count;
     W.noalias() = Gk * Hk;
     W += I;
-    Eigen::PartialPivLU<M> lu(W);
-    rhs.template leftCols<nx>() = Ak;
-    rhs.template rightCols<nx>() = Gk;
-    Y.noalias() = lu.solve(rhs);
+    Y.template leftCols<nx>() = Ak;
+    Y.template rightCols<nx>() = Gk;
+    if (!lu_solve_in_place<double, nx, 2 * nx>(W, Y)) return false;
     T.noalias() = Hk * Y.template leftCols<nx>();
     dH.noalias() = Ak.transpose() * T;
     T.noalias() = Ak * Y.template rightCols<nx>();
@@ -84,29 +189,31 @@ bool doubling_stabilising(const Eigen::Matrix<double, nx, nx>& A,
   if (!converged) return false;
   W.noalias() = G * Hk;
   W += I;
-  const M Acl = Eigen::PartialPivLU<M>(W).solve(A);
-  return schur_stable<nx>(Acl);
+  M Acl = A;
+  if (!lu_solve_in_place<double, nx, nx>(W, Acl)) return false;
+  return schur_stable<nx>(Acl, max_squarings);
 }
 
 template <int nx, int nu>
-bool stabilisable(const Eigen::Matrix<double, nx, nx>& A,
-                  const Eigen::Matrix<double, nx, nu>& B) noexcept {
+bool stabilisable(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nu>& B,
+                  const DareSettings& settings, int& count) noexcept {
   const double s = std::max(1.0, B.cwiseAbs().maxCoeff());
   const Eigen::Matrix<double, nx, nx> G = (B / s) * (B / s).transpose();
-  return doubling_stabilising<nx>(A, G, 200);
+  return doubling_stabilising<nx>(A, G, settings.classify_max_iter, settings.max_squarings, count);
 }
 
 template <int nx>
-bool detectable(const Eigen::Matrix<double, nx, nx>& A,
-                const Eigen::Matrix<double, nx, nx>& Q) noexcept {
+bool detectable(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nx>& Q,
+                const DareSettings& settings, int& count) noexcept {
   const double s = std::max(1.0, Q.cwiseAbs().maxCoeff());
-  return doubling_stabilising<nx>(A.transpose(), Q / s, 200);
+  return doubling_stabilising<nx>(A.transpose(), Q / s, settings.classify_max_iter,
+                                  settings.max_squarings, count);
 }
 
 }  // namespace detail
 
-/// Solves Eq. (60) (ERRATA E2) for fixed sizes. No allocation, bounded work, never throws.
-/// Q must be symmetric >= 0, R symmetric > 0 (checked in double).
+/// Solves Eq. (60) (ERRATA E2) for fixed sizes. No allocation, bounded work, never throws. Q must
+/// be symmetric >= 0, R symmetric > 0 (checked in double).
 namespace detail {
 
 template <typename S, int nx, int nu>
@@ -121,6 +228,7 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
   res.P = MatX::Zero();
   res.K.setZero();
   res.iterations = 0;
+  res.classify_iterations = 0;
   res.relative_residual = S(std::numeric_limits<double>::infinity());
 
   auto val = [](const auto& M) {
@@ -145,51 +253,54 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
     res.status = Status::kInvalidArgument;
     return res;
   }
-  Eigen::LDLT<MatXd> qldlt(Qd);
-  bool q_pd = qldlt.info() == Eigen::Success;
-  for (int i = 0; i < nx; ++i) {
-    const double d = qldlt.vectorD()(i);
-    if (d < -1e-12 * qs) {
-      res.status = Status::kInvalidArgument;  // Q not PSD
-      return res;
-    }
-    if (!(d > 1e-12 * qs)) q_pd = false;
+  bool q_psd = false;
+  const bool q_pd = detail::psd_rank<nx>(Qd, 1e-12 * qs, q_psd) == nx;
+  if (!q_psd) {
+    res.status = Status::kInvalidArgument;  // Q not PSD
+    return res;
   }
-  Eigen::LLT<Eigen::Matrix<double, nu, nu>> rllt(Rd);
-  if (rllt.info() != Eigen::Success ||
-      rllt.matrixLLT().diagonal().minCoeff() <= 1e-8 * std::sqrt(rs)) {
-    res.status = Status::kInvalidArgument;  // R not PD
+  Eigen::Matrix<double, nu, nu> Rf = Rd;
+  Eigen::Matrix<double, nu, 1> rdinv;
+  if (!detail::ldlt_lower<double, nu>(Rf, rdinv, nu, 1e-16 * rs)) {
+    res.status = Status::kInvalidArgument;  // R not PD (a pivot <= 1e-16 max |R_ij|)
     return res;
   }
   // Quick exit for B = 0 (zero thrust): stabilisable only when A itself is stable.
-  if (Bd.cwiseAbs().maxCoeff() == 0.0 && !detail::schur_stable<nx>(Ad)) {
+  if (Bd.cwiseAbs().maxCoeff() == 0.0 && !detail::schur_stable<nx>(Ad, settings.max_squarings)) {
     res.P = Q;
     res.status = Status::kNotStabilizable;
     return res;
   }
   auto classify = [&]() {
-    if (!detail::stabilisable<nx, nu>(Ad, Bd)) return Status::kNotStabilizable;
-    if (!detail::detectable<nx>(Ad, Qd)) return Status::kNotDetectable;
+    if (!detail::stabilisable<nx, nu>(Ad, Bd, settings, res.classify_iterations)) {
+      return Status::kNotStabilizable;
+    }
+    if (!detail::detectable<nx>(Ad, Qd, settings, res.classify_iterations)) {
+      return Status::kNotDetectable;
+    }
     return Status::kDareNotConverged;
   };
 
   // SDA: A_0 = A, G_0 = B R^-1 B', H_0 = Q; H_k -> P quadratically.
-  Eigen::LLT<Eigen::Matrix<S, nu, nu>> rl(R);
-  const Eigen::Matrix<S, nu, nx> RinvBt = rl.solve(B.transpose());
+  Eigen::Matrix<S, nu, nx> RinvBt;
+  if (!detail::spd_solve<S, nu, nx>(R, B.transpose(), RinvBt, S(0))) {
+    res.status = Status::kInvalidArgument;  // R not PD in S (cannot pass the check above)
+    return res;
+  }
   MatX Ak = A, Gk = B * RinvBt, Hk = Q;
   Gk = (S(0.5) * (Gk + Gk.transpose())).eval();
   const double tol = std::max(settings.tol, 8.0 * static_cast<double>(ScalarTraits<S>::epsilon()));
   bool converged = false;
-  Eigen::Matrix<S, nx, 2 * nx> rhs, Y;
+  Eigen::Matrix<S, nx, 2 * nx> Y;
   MatX W, T;
   for (int k = 0; k < settings.max_iter; ++k) {
     res.iterations = k + 1;
     W.noalias() = Gk * Hk;
     W.diagonal().array() += S(1);
-    Eigen::PartialPivLU<MatX> lu(W);
-    rhs.template leftCols<nx>() = Ak;
-    rhs.template rightCols<nx>() = Gk;
-    Y.noalias() = lu.solve(rhs);  // [W^-1 A_k, W^-1 G_k]
+    Y.template leftCols<nx>() = Ak;
+    Y.template rightCols<nx>() = Gk;
+    // [W^-1 A_k, W^-1 G_k]; W = I + G_k H_k is nonsingular (G_k, H_k >= 0) unless it overflowed
+    if (!detail::lu_solve_in_place<S, nx, 2 * nx>(W, Y)) break;
     // H_{k+1} = H_k + A_k' H_k W^-1 A_k
     T.noalias() = Hk * Y.template leftCols<nx>();
     MatX dH;
@@ -220,9 +331,12 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
   const Eigen::Matrix<S, nx, nu> PB = res.P * B;
   Eigen::Matrix<S, nu, nu> Rbar = R;
   Rbar.noalias() += B.transpose() * PB;
-  Eigen::LLT<Eigen::Matrix<S, nu, nu>> rbl(Rbar);
   const Eigen::Matrix<S, nu, nx> BtPA = PB.transpose() * A;
-  res.K = rbl.solve(BtPA);
+  if (!detail::spd_solve<S, nu, nx>(Rbar, BtPA, res.K, S(0))) {
+    res.K.setZero();
+    res.status = Status::kDareNotConverged;  // R + B'PB not PD: P is no solution
+    return res;
+  }
   // Eq. (60), ERRATA E2: residual A'PA - A'PB K + Q - P
   MatX Res = Q - res.P;
   Res.noalias() += A.transpose() * (res.P * A);
@@ -232,13 +346,22 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
   res.relative_residual = pn > S(0) ? S(Res.norm() / pn) : S(Res.norm());
   // Certificate: the closed loop must be Schur stable, else P is not the stabilising solution.
   const MatXd Acl = val(MatX(A - B * res.K));
-  if (!detail::schur_stable<nx>(Acl)) {
+  if (!detail::schur_stable<nx>(Acl, settings.max_squarings)) {
     res.status = classify();
     return res;
   }
   // Detectability of (A, Q^1/2): automatic when Q > 0.
-  if (!q_pd && !detail::detectable<nx>(Ad, Qd)) {
+  if (!q_pd && !detail::detectable<nx>(Ad, Qd, settings, res.classify_iterations)) {
     res.status = Status::kNotDetectable;
+    return res;
+  }
+  // The residual of Eq. (60) is held to its tolerance: a P that stopped changing (a loose `tol`, or
+  // rounding on an ill-conditioned system) but does not solve the equation is no solution. A
+  // non-finite residual (overflow) fails here too.
+  const double res_tol =
+      std::max(settings.residual_tol, 1e3 * static_cast<double>(ScalarTraits<S>::epsilon()));
+  if (!(value_of(res.relative_residual) <= res_tol)) {
+    res.status = Status::kDareNotConverged;
     return res;
   }
   res.status = Status::kOk;
@@ -247,10 +370,10 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
 
 }  // namespace detail
 
-/// Eq. (60) with the minus sign of ERRATA E2, for any scale of Q and R: the equation is
-/// homogeneous (P(sQ, sR) = s P(Q, R), same K), so Q and R are divided by the power of two
-/// nearest their largest entry before solving and P is multiplied back. Without this, weights
-/// near 1e300 overflowed the residual to NaN while the status said kOk (found by fuzzing).
+/// Eq. (60) with the minus sign of ERRATA E2, for any scale of Q and R: the equation is homogeneous
+/// (P(sQ, sR) = s P(Q, R), same K), so Q and R are divided by the power of two nearest their
+/// largest entry before solving and P is multiplied back. Without this, weights near 1e300
+/// overflowed the residual to NaN while the status said kOk (found by fuzzing).
 template <typename S, int nx, int nu>
 DareResult<S, nx, nu> solve_dare(const Eigen::Matrix<S, nx, nx>& A,
                                  const Eigen::Matrix<S, nx, nu>& B,
