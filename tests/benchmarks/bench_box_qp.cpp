@@ -1,7 +1,8 @@
 // Box-QP and DARE timing on the paper's MPC problems (tests/data/mpc_qp_2k.bin or any file of
 // the same format, path = first argument). Every time is reported as a ratio to one 20x20
 // Eigen::LLT factorisation of the problem's H, timed in the same run (interleaved rounds, thread
-// CPU time, medians).
+// CPU time, medians). The DARE is timed on the paper's system and on its longest path (SDA to
+// max_iter, then the classification doublings), the worst case of DareSettings' caps found.
 //
 //   bench_box_qp <data file> [google benchmark flags]
 //
@@ -20,6 +21,7 @@
 #include <ctime>
 #include <fstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "smcmpc/box_qp.hpp"
@@ -121,6 +123,31 @@ void condense(const Data& d, double c, const Mat4& P, const Problem& s, Mat& H, 
   g = 2.0 * (d.qw * Hb.transpose() * e + Bb.transpose() * P * eN);
 }
 
+/// DareResult::classify_iterations where it exists (so this file also builds against older
+/// headers for a before/after comparison), else -1.
+template <typename R, typename = void>
+struct HasClassify : std::false_type {};
+template <typename R>
+struct HasClassify<R, std::void_t<decltype(std::declval<R>().classify_iterations)>>
+    : std::true_type {};
+template <typename R>
+int classify_iterations(const R& r) {
+  if constexpr (HasClassify<R>::value) {
+    return r.classify_iterations;
+  } else {
+    return -1;
+  }
+}
+
+/// The paper's A with y_r's input removed: the y double integrator (eigenvalue 1) is not
+/// reachable. The SDA runs to max_iter without converging, then the classification doublings
+/// run: the longest path of solve_dare found (see docs/solvers.md).
+Mat42 B_worst(double c) {
+  Mat42 B = B_d(c);
+  B(3, 1) = 0.0;
+  return B;
+}
+
 Data g_data;
 std::vector<Mat> g_fixed_H;  // one H (hover) ...
 std::vector<Vec> g_fixed_g;  // ... and each record's state
@@ -179,10 +206,21 @@ void BM_DarePaper(benchmark::State& st) {
     benchmark::DoNotOptimize(r.P.data());
   }
 }
+void BM_DareWorstCase(benchmark::State& st) {
+  const Mat4 A = A_d(g_data.dt);
+  const Mat42 B = B_worst(g_data.g0 * g_data.dt);
+  const Mat4 Q = g_data.qw * Mat4::Identity();
+  const Eigen::Matrix2d R = g_data.rw * Eigen::Matrix2d::Identity();
+  for (auto _ : st) {
+    auto r = smcmpc::solve_dare<double, 4, 2>(A, B, Q, R);
+    benchmark::DoNotOptimize(r.P.data());
+  }
+}
 BENCHMARK(BM_Llt20);
 BENCHMARK(BM_BoxQpChangingH);
 BENCHMARK(BM_BoxQpFixedH);
 BENCHMARK(BM_DarePaper);
+BENCHMARK(BM_DareWorstCase);
 
 }  // namespace
 
@@ -261,7 +299,7 @@ int main(int argc, char** argv) {
 
   // Timing: interleaved rounds over the whole file; medians of the per-round means.
   const int rounds = 31;
-  std::vector<double> t_llt, t_chg, t_fix, t_dare, r_chg, r_fix, r_dare;
+  std::vector<double> t_llt, t_chg, t_fix, t_dare, t_worst, r_chg, r_fix, r_dare, r_worst;
   Qp qc, qf;
   Vec U;
   (void)qf.set_hessian(g_fixed_H[0]);
@@ -269,7 +307,9 @@ int main(int argc, char** argv) {
   const Mat42 B = B_d(c0);
   const Mat4 Q = g_data.qw * Mat4::Identity();
   const Eigen::Matrix2d R = g_data.rw * Eigen::Matrix2d::Identity();
-  const int n_dare = std::min(np, 400);
+  const int n_dare = std::min(np, 400), n_worst = 20;
+  const Mat42 Bw = B_worst(c0);
+  const auto worst0 = smcmpc::solve_dare<double, 4, 2>(A, Bw, Q, R);
   for (int round = 0; round < rounds; ++round) {
     double t0 = now_us();
     for (int k = 0; k < np; ++k) {
@@ -286,6 +326,9 @@ int main(int argc, char** argv) {
     double t3 = now_us();
     for (int k = 0; k < n_dare; ++k) g_sink += smcmpc::solve_dare<double, 4, 2>(A, B, Q, R).P(0, 0);
     double t4 = now_us();
+    for (int k = 0; k < n_worst; ++k)
+      g_sink += smcmpc::solve_dare<double, 4, 2>(A, Bw, Q, R).P(0, 0);
+    double t5 = now_us();
     t_llt.push_back((t1 - t0) / np);
     t_chg.push_back((t2 - t1) / np);
     t_fix.push_back((t3 - t2) / np);
@@ -293,9 +336,12 @@ int main(int argc, char** argv) {
     r_chg.push_back(t_chg.back() / t_llt.back());
     r_fix.push_back(t_fix.back() / t_llt.back());
     r_dare.push_back(t_dare.back() / t_llt.back());
+    t_worst.push_back((t5 - t4) / n_worst);
+    r_worst.push_back(t_worst.back() / t_llt.back());
   }
   const double llt = median(t_llt), chg = median(t_chg), fix = median(t_fix), dare = median(t_dare);
   const double rc = median(r_chg), rf = median(r_fix), rd = median(r_dare);
+  const double worst = median(t_worst), rw = median(r_worst);
 
   std::printf("bench_box_qp: %d problems from %s (%d rounds, medians)\n", np, argv[1], rounds);
   std::printf("  H decoupled (even/odd) and split: %d of %d\n", n_split, np);
@@ -310,6 +356,10 @@ int main(int argc, char** argv) {
               double(fit_sum) / np, fit_max, 100.0 * f_active / np);
   std::printf("  %-34s %10.3f %10.2f %8d %8s %12s\n", "DARE paper 4x4 (SDA)", dare, rd,
               dare0.iterations, "-", "-");
+  std::printf("  %-34s %10.3f %10.2f %8d %8d %12s\n", "DARE worst path (y unreachable)", worst, rw,
+              worst0.iterations, classify_iterations(worst0), "-");
+  std::printf("    (mean it = SDA doublings, max it = classification doublings; status %s)\n",
+              smcmpc::to_string(worst0.status));
   std::printf(
       "  anchors (issue, as ratios to their LLT 0.96 us): DAQP %.2f, qpOASES %.2f, OSQP %.1f;"
       " fixed H: DAQP %.2f, qpOASES %.2f; scipy DARE %.0f\n",
