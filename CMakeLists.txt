@@ -49,18 +49,24 @@ function(smcmpc_internal_target tgt)
   endif()
 endfunction()
 
-# The heaviest templates instantiated once, for our own compiled targets (tests, benchmarks,
-# harness): they define SMCMPC_EXTERN_TEMPLATES through this library. Not installed; users of
-# the headers are unaffected.
-if(SMCMPC_BUILD_SIM OR SMCMPC_BUILD_TESTS OR SMCMPC_BUILD_BENCHMARKS)
+# --- smcmpc::instances: the heaviest templates compiled once (src/instances.cpp), float and
+# double. Optional and installed: a project links smcmpc::instances (find_package(smcmpc
+# COMPONENTS instances)) and gets SMCMPC_EXTERN_TEMPLATES, so its own files skip instantiating
+# them. Our tests, benchmarks and harness link it too. smcmpc::smcmpc stays header-only.
+option(SMCMPC_BUILD_INSTANCES "Build (and install) the precompiled instances smcmpc::instances"
+       ${PROJECT_IS_TOP_LEVEL})
+if(SMCMPC_BUILD_INSTANCES OR SMCMPC_BUILD_SIM OR SMCMPC_BUILD_TESTS OR SMCMPC_BUILD_BENCHMARKS)
   add_library(smcmpc_instances STATIC src/instances.cpp)
+  add_library(smcmpc::instances ALIAS smcmpc_instances)
+  set_target_properties(smcmpc_instances PROPERTIES EXPORT_NAME instances
+                                                    POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(smcmpc_instances PUBLIC smcmpc::smcmpc)
   target_compile_definitions(smcmpc_instances INTERFACE SMCMPC_EXTERN_TEMPLATES)
-  set_target_properties(smcmpc_instances PROPERTIES POSITION_INDEPENDENT_CODE ON)
   smcmpc_internal_target(smcmpc_instances)
   target_compile_options(smcmpc_instances PRIVATE ${SMCMPC_LIB_OPT_FLAGS})
-  if(SMCMPC_SANITIZE)  # the sanitizer runtime must reach whoever links the instances
-    target_link_options(smcmpc_instances INTERFACE -fsanitize=address,undefined)
+  if(SMCMPC_SANITIZE)  # the sanitizer runtime must reach whoever links the instances (in-tree)
+    target_link_options(smcmpc_instances INTERFACE
+                        $<BUILD_INTERFACE:-fsanitize=address,undefined>)
   endif()
 endif()
 
@@ -80,13 +86,41 @@ if(SMCMPC_INSTALL)
   install(TARGETS smcmpc EXPORT smcmpcTargets)
   install(DIRECTORY include/smcmpc DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
   install(EXPORT smcmpcTargets NAMESPACE smcmpc:: DESTINATION "${SMCMPC_CMAKE_DIR}")
+  if(SMCMPC_BUILD_INSTANCES)  # the optional component, in an export set of its own
+    install(TARGETS smcmpc_instances EXPORT smcmpcInstancesTargets
+            ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+    install(EXPORT smcmpcInstancesTargets NAMESPACE smcmpc:: DESTINATION "${SMCMPC_CMAKE_DIR}")
+  endif()
+  # find_package(smcmpc) gives smcmpc::smcmpc (Eigen only); COMPONENTS instances adds
+  # smcmpc::instances when it was installed (a required component that is missing fails).
   file(CONFIGURE OUTPUT "${PROJECT_BINARY_DIR}/smcmpcConfig.cmake" CONTENT [[
 include(CMakeFindDependencyMacro)
 find_dependency(Eigen3 3.3 NO_MODULE)
 include("${CMAKE_CURRENT_LIST_DIR}/smcmpcTargets.cmake")
+foreach(_smcmpc_comp IN LISTS smcmpc_FIND_COMPONENTS)
+  if(_smcmpc_comp STREQUAL "instances"
+     AND EXISTS "${CMAKE_CURRENT_LIST_DIR}/smcmpcInstancesTargets.cmake")
+    include("${CMAKE_CURRENT_LIST_DIR}/smcmpcInstancesTargets.cmake")
+    set(smcmpc_instances_FOUND TRUE)
+  else()
+    set(smcmpc_${_smcmpc_comp}_FOUND FALSE)
+    if(smcmpc_FIND_REQUIRED_${_smcmpc_comp})
+      set(smcmpc_FOUND FALSE)
+      set(smcmpc_NOT_FOUND_MESSAGE "smcmpc: component '${_smcmpc_comp}' is not installed "
+                                   "(build smcmpc with SMCMPC_BUILD_INSTANCES=ON)")
+    endif()
+  endif()
+endforeach()
+unset(_smcmpc_comp)
 ]] @ONLY)
+  # Header-only unless the compiled instances are installed beside the headers.
+  if(SMCMPC_BUILD_INSTANCES)
+    set(_smcmpc_arch "")
+  else()
+    set(_smcmpc_arch ARCH_INDEPENDENT)
+  endif()
   write_basic_package_version_file("${PROJECT_BINARY_DIR}/smcmpcConfigVersion.cmake"
-                                   COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+                                   COMPATIBILITY SameMinorVersion ${_smcmpc_arch})
   install(FILES "${PROJECT_BINARY_DIR}/smcmpcConfig.cmake"
                 "${PROJECT_BINARY_DIR}/smcmpcConfigVersion.cmake"
           DESTINATION "${SMCMPC_CMAKE_DIR}")
