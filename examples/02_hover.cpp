@@ -16,7 +16,6 @@ class HoverPoint final : public smcmpc::Trajectory<double> {
     out = smcmpc::TrajectoryPoint<double>{};
     out.pos_m << 0.0, 0.0, 1.0;
   }
-  double default_duration_s() const noexcept override { return 8.0; }
 };
 
 }  // namespace
@@ -26,6 +25,7 @@ int main() {
   const HoverPoint target;
   const NoDisturbance<double> calm;
   sim::SimSettings settings;  // sampled inner loop, CVODE, the paper's initial state
+  settings.duration_s = 8.0;  // [s]
   const sim::RunResult r = sim::simulate(sim::ControllerConfigD::digital(), target, calm, settings);
   if (!r.ok) {
     std::fprintf(stderr, "hover failed: %s\n", r.error.c_str());

@@ -5,6 +5,8 @@
 #include "smcmpc/mpc.hpp"
 
 namespace smcmpc {
+template class MpcModel<double, 10>;
+template class MpcData<double, 10>;
 template class Mpc<double, 10>;
 template class Controller<double, 10>;
 }  // namespace smcmpc

@@ -2,6 +2,9 @@
 // digital preset against paper mode, the chattering plain 1 kHz law, and integrator accuracy.
 // Full* tests fly the whole case; the others are shortened. The checks themselves are in
 // closed_loop_checks.hpp, shared with the other case.
+#include <limits>
+#include <string>
+
 #include "closed_loop_checks.hpp"
 
 namespace {
@@ -22,6 +25,27 @@ TEST(ClosedLoopCase1, TighterRtolKeepsIaeShort) { check_tighter_rtol_keeps_iae(k
 
 TEST(ClosedLoopCase1, IntegratorFailureEndsTheRunWithFlagAndTime) {
   check_integrator_failure_is_reported(kCase);
+}
+
+// The run's length is the simulator's setting, not the trajectory's: a run without one (the
+// default 0), a negative or an infinite one is a ConfigError naming sim.duration_s.
+TEST(SimDuration, MissingDurationIsAnErrorNamingTheField) {
+  const auto traj = make_trajectory(kCase);
+  const smcmpc::NoDisturbance<double> calm;
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  for (const double d : {0.0, -1.0, std::numeric_limits<double>::infinity()}) {
+    SimSettings s;
+    s.duration_s = d;
+    try {
+      (void)simulate(setup.cfg, *traj, calm, s);
+      ADD_FAILURE() << "no error for duration_s = " << d;
+    } catch (const smcmpc::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("sim.duration_s"), std::string::npos) << e.what();
+    }
+  }
+  SimSettings s;
+  s.duration_s = 0.05;
+  EXPECT_TRUE(simulate(setup.cfg, *traj, calm, s).ok);
 }
 
 TEST(FullClosedLoopCase1, PaperModeMatchesTable4) {

@@ -6,8 +6,10 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "alloc_counter.hpp"
+#include "smcmpc/dynamics.hpp"  // the plant, for the closed-loop tests
 #include "test_support.hpp"
 
 // Every member compiled for float too (double is instantiated once, in src/instances.cpp).
@@ -40,7 +42,6 @@ class SetPoint final : public smcmpc::Trajectory<S> {
     out.pos_m << x_, y_, z_;
     out.yaw_rad = yaw_;
   }
-  S default_duration_s() const noexcept override { return S(5); }
 
  private:
   S x_, y_, z_, yaw_;
@@ -384,7 +385,6 @@ class NanTrajectory final : public smcmpc::Trajectory<double> {
     out = TrajectoryPoint<double>{};
     out.pos_m(0) = std::numeric_limits<double>::quiet_NaN();
   }
-  double default_duration_s() const noexcept override { return 1; }
 };
 
 TEST(ControllerBadInput, NanTrajectoryHoldsPositionAndReportsIt) {
@@ -520,6 +520,175 @@ TEST(ControllerFloat, FloatControllerFliesAStep) {
   }
   EXPECT_NEAR(x(si::kX), 1.0f, 1e-2f);
   EXPECT_NEAR(x(si::kY), 0.0f, 1e-2f);
+}
+
+// ---------------------------------------------------------------- references given directly
+
+/// A paper trajectory that returns NaN in [nan_from, nan_until) (to compare the fallbacks).
+class Gap final : public smcmpc::Trajectory<double> {
+ public:
+  Gap(const smcmpc::Trajectory<double>& base, double from, double until)
+      : base_(base), from_(from), until_(until) {}
+  void evaluate(const double& t, TrajectoryPoint<double>& out) const noexcept override {
+    base_.evaluate(t, out);
+    if (from_ <= t && t < until_) out.pos_m(2) = out.vel_m_s(0) = std::nan("");
+  }
+  int breakpoint_count() const noexcept override { return base_.breakpoint_count(); }
+  double breakpoint(int i) const noexcept override { return base_.breakpoint(i); }
+
+ private:
+  const smcmpc::Trajectory<double>& base_;
+  double from_, until_;
+};
+
+/// Flies `cfg` on `traj` from `x0` over [t0, t0 + duration) with the Trajectory overload, and
+/// steps a second controller on the same states with the ReferenceInput overload, its window
+/// filled only when outer_due() (NaN otherwise, so a read of it would show). Every output field
+/// must be identical. Returns the number of outer steps compared.
+int expect_overloads_identical(const ControllerConfig<double>& cfg,
+                               const smcmpc::Trajectory<double>& traj, State<double> x, double t0,
+                               double duration) {
+  Controller<double> a(cfg), b(cfg);
+  QuadDynamics<double> plant(cfg.quad);
+  const double T = 1.0 / cfg.inner_rate_hz;
+  const int n = int(std::lround(duration / T));
+  smcmpc::ReferenceInput<double, 10> ref;
+  ControllerOutput<double> oa, ob;
+  int outer = 0;
+  for (int k = 0; k < n; ++k) {
+    const double t = t0 + k * T;
+    if (b.outer_due()) {
+      (void)smcmpc::sample_reference_input(traj, t, cfg.mpc.dt_s, ref);
+    } else {
+      ref.window.setConstant(std::nan(""));
+      TrajectoryPoint<double> p;
+      traj.evaluate(t, p);
+      ref.inner = smcmpc::InnerReference<double>::from(p);
+    }
+    const Status sa = a.step(t, x, traj, oa);
+    const Status sb = b.step(t, x, ref, ob);
+    EXPECT_EQ(sa, sb) << "t = " << t;
+    EXPECT_EQ(oa.omega_rad_s, ob.omega_rad_s) << "t = " << t;
+    EXPECT_EQ(oa.u_xy, ob.u_xy) << "t = " << t;
+    EXPECT_EQ(oa.phi_r, ob.phi_r);
+    EXPECT_EQ(oa.theta_r, ob.theta_r);
+    EXPECT_EQ(oa.phi_r_dot, ob.phi_r_dot);
+    EXPECT_EQ(oa.theta_r_dot, ob.theta_r_dot);
+    EXPECT_EQ(oa.psi_r, ob.psi_r);
+    EXPECT_EQ(oa.z_r, ob.z_r);
+    EXPECT_EQ(oa.wrench_cmd, ob.wrench_cmd);
+    EXPECT_EQ(oa.surface, ob.surface);
+    EXPECT_EQ(oa.outer_updated, ob.outer_updated);
+    EXPECT_EQ(oa.qp_iterations, ob.qp_iterations);
+    EXPECT_EQ(oa.outer_status, ob.outer_status);
+    EXPECT_EQ(a.mpc().rebuild_count(), b.mpc().rebuild_count());
+    if (::testing::Test::HasFailure()) return outer;  // the first difference is enough
+    outer += oa.outer_updated;
+    for (int j = 0; j < 4; ++j) x = rk4(plant, x, oa.omega_rad_s, T / 4);
+  }
+  return outer;
+}
+
+// The property: on the same samples, step(t, x, ReferenceInput) and step(t, x, Trajectory) give
+// bit-identical outputs, over paper-case segments (Case II across its 4 pi s breakpoint), with
+// every configuration that changes the outer step (paper sign rule, scheduled thrust, rates
+// from the plan), and through a stretch where the trajectory gives NaN.
+TEST(ControllerReference, ReferenceInputAndTrajectoryOverloadsAreIdentical) {
+  const smcmpc::HelixTrajectory<double> helix;
+  const smcmpc::WaypointTrajectory<double> wp;
+  State<double> x0 = at(-1, 0.5, 0);  // ERRATA E14
+  x0(si::kPsi) = 0.5;
+  std::vector<ControllerConfig<double>> cfgs = {ControllerConfig<double>::digital(),
+                                                ControllerConfig<double>::paper()};
+  cfgs.push_back(ControllerConfig<double>::digital());
+  cfgs.back().mpc_options.thrust_model = ThrustModel::kScheduled;
+  cfgs.push_back(ControllerConfig<double>::digital());
+  cfgs.back().reference_rates = smcmpc::ReferenceRates::kFromPlan;
+  for (std::size_t c = 0; c < cfgs.size(); ++c) {
+    SCOPED_TRACE("config " + std::to_string(c));
+    EXPECT_EQ(expect_overloads_identical(cfgs[c], helix, x0, 0.0, 2.0), 200);
+    TrajectoryPoint<double> p;
+    wp.evaluate(11.5, p);
+    State<double> x1 = at(p.pos_m(0) + 0.1, p.pos_m(1) - 0.1, p.pos_m(2));
+    EXPECT_EQ(expect_overloads_identical(cfgs[c], wp, x1, 11.5, 2.0), 200);  // 4 pi = 12.57 s
+    const Gap gap(helix, 0.5051, 0.7203);
+    EXPECT_EQ(expect_overloads_identical(cfgs[c], gap, x0, 0.0, 1.0), 100);
+  }
+}
+
+// A window with NaN on an outer tick keeps the last good one, reported as a NaN trajectory.
+TEST(ControllerReference, NonFiniteWindowKeepsTheLastGoodOne) {
+  Controller<double> ctrl(ControllerConfig<double>::digital());
+  const SetPoint<double> target(0.5, 0.0, 1.0);
+  smcmpc::ReferenceInput<double, 10> ref;
+  ASSERT_TRUE(ctrl.outer_due());
+  EXPECT_EQ(smcmpc::sample_reference_input(target, 0.0, 0.01, ref), Status::kOk);
+  ControllerOutput<double> out;
+  const State<double> x = at(0, 0, 1);
+  (void)ctrl.step(0.0, x, ref, out);
+  EXPECT_TRUE(out.outer_updated);
+  const auto good = ctrl.mpc().reference();
+  for (int k = 1; k < 10; ++k) {
+    EXPECT_FALSE(ctrl.outer_due());
+    (void)ctrl.step(k * 1e-3, x, ref, out);
+  }
+  ASSERT_TRUE(ctrl.outer_due());
+  ref.window(1, 3) = std::nan("");
+  EXPECT_EQ(ctrl.step(0.01, x, ref, out), Status::kTrajectoryNonFinite);
+  EXPECT_EQ(out.outer_status, Status::kTrajectoryNonFinite);
+  EXPECT_EQ(ctrl.mpc().reference(), good);
+  EXPECT_TRUE(out.omega_rad_s.allFinite());
+  ref.inner.z_m = std::nan("");  // the inner loop falls back to the held z_r = 1
+  EXPECT_EQ(ctrl.step(0.011, x, ref, out), Status::kTrajectoryNonFinite);
+  EXPECT_EQ(out.z_r, 1.0);
+}
+
+// kNoReference (an MPC stepped with no window) ranks with the other missing/NaN-reference data
+// errors: above model/QP failures and guards, below a non-finite state.
+TEST(ControllerStatus, NoReferenceRanksAsADataError) {
+  using smcmpc::detail::severity;
+  EXPECT_EQ(severity(Status::kNoReference), severity(Status::kTrajectoryNonFinite));
+  EXPECT_GT(severity(Status::kNoReference), severity(Status::kQpNotPositiveDefinite));
+  EXPECT_GT(severity(Status::kNoReference), severity(Status::kTiltLimit));
+  EXPECT_LT(severity(Status::kNoReference), severity(Status::kNonFiniteInput));
+  EXPECT_EQ(smcmpc::detail::worse(Status::kQpMaxIterations, Status::kNoReference),
+            Status::kNoReference);
+}
+
+// ControllerConfig::set_inner_rate: the sampled SMC follows the rate (its band is re-sized for
+// the new period at construction); a continuous law stays continuous.
+TEST(ControllerConfig, SetInnerRateResizesTheSampledSmc) {
+  auto cfg = ControllerConfig<double>::digital();
+  auto stale = cfg;
+  stale.inner_rate_hz = 2000;  // without the library's rule: the period no longer matches
+  bool named = false;
+  for (const auto& i : Controller<double>::check(stale)) {
+    named = named || i.field == "controller.smc_options.period_s";
+  }
+  EXPECT_TRUE(named);
+  cfg.set_inner_rate(2000);
+  EXPECT_TRUE(Controller<double>::check(cfg).empty());
+  const Controller<double> fast(cfg);
+  EXPECT_DOUBLE_EQ(fast.smc().options().period_s, 5e-4);
+  EXPECT_DOUBLE_EQ(fast.smc().stability().period_s, 5e-4);
+  EXPECT_EQ(fast.rate_ratio(), 20);
+  // The band sized at 1 kHz and at 2 kHz differ (SmcOptions::sampled(T) sizes from T).
+  const Controller<double> slow(ControllerConfig<double>::digital());
+  EXPECT_NE(fast.smc().stability().axes[0].slope_limit, slow.smc().stability().axes[0].slope_limit);
+  auto paper = ControllerConfig<double>::paper();
+  paper.set_inner_rate(500);
+  EXPECT_EQ(paper.smc_options.period_s, 0.0);
+  EXPECT_EQ(paper.inner_rate_hz, 500.0);
+  EXPECT_TRUE(Controller<double>::check(paper).empty());
+}
+
+// The horizon is given once: mpc.horizon 0 means the compiled N.
+TEST(ControllerConfig, HorizonZeroMeansTheTemplateN) {
+  auto cfg = ControllerConfig<double>::digital();
+  cfg.mpc.horizon = 0;
+  EXPECT_TRUE(Controller<double>::check(cfg).empty());
+  const Controller<double> ctrl(cfg);
+  EXPECT_EQ(ctrl.mpc().settings().horizon, 10);
 }
 
 }  // namespace

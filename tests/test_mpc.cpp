@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -16,6 +18,8 @@
 
 namespace smcmpc {
 // Every member compiles for float and double.
+template class MpcModel<float, 10>;
+template class MpcData<float, 10>;
 template class Mpc<double, 10>;
 template class Mpc<float, 10>;
 template class Mpc<double, 3>;
@@ -395,7 +399,6 @@ class NanTrajectory final : public smcmpc::Trajectory<double> {
   void evaluate(const double&, smcmpc::TrajectoryPoint<double>& out) const noexcept override {
     out.pos_m.setConstant(std::numeric_limits<double>::quiet_NaN());
   }
-  double default_duration_s() const noexcept override { return 1; }
 };
 
 // ---------------------------------------------------------------- bad input
@@ -522,6 +525,16 @@ TEST(MpcRealTime, StepAndRescheduleDoNotAllocate) {
   EXPECT_EQ(s2, Status::kOk);
   EXPECT_EQ(s3, Status::kOk);
   EXPECT_EQ(mpc.rebuild_count(), 2);
+  // The step after a rebuild refactorises the QP: no allocation there either.
+  EXPECT_NO_ALLOCATION(s2 = mpc.step(Eigen::Vector4d(0.3, 0, -0.2, 0.1), u));
+  EXPECT_EQ(s2, Status::kOk);
+  // A data object stepped on a shared model.
+  const smcmpc::MpcModel<double, 10> model(quad, paper_settings());
+  smcmpc::MpcData<double, 10> data(model);
+  EXPECT_NO_ALLOCATION(s1 = data.update_reference(model, helix, 1.0));
+  EXPECT_NO_ALLOCATION(s2 = data.step(model, Eigen::Vector4d(0.3, 0, -0.2, 0.1), u));
+  EXPECT_EQ(s1, Status::kOk);
+  EXPECT_EQ(s2, Status::kOk);
 }
 
 // A short horizon compiles and works (and checks the template parameter).
@@ -533,6 +546,159 @@ TEST(MpcHorizon, OtherHorizonsWork) {
   Eigen::Vector2d u;
   ASSERT_EQ(mpc.step(Eigen::Vector4d(0.01, 0, -0.01, 0), w, u), Status::kOk);
   EXPECT_MATRIX_NEAR(u, (-mpc.lqr_gain() * Eigen::Vector4d(0.01, 0, -0.01, 0)).eval(), 1e-10);
+}
+
+// ---------------------------------------------------------------- no reference
+
+// Stepped before any window was given, the MPC says so and moves nothing (it used to track a
+// zero window, i.e. fly to the origin, and report kOk).
+TEST(MpcNoReference, StepWithoutAWindowReturnsNoReferenceAndZeroMove) {
+  Mpc<double> mpc(QuadParams<double>::paper(), paper_settings());
+  EXPECT_FALSE(mpc.has_reference());
+  Eigen::Vector2d u(0.1, -0.1);
+  EXPECT_EQ(mpc.step(Eigen::Vector4d(1.0, 0, -1.0, 0), u), Status::kNoReference);
+  EXPECT_EQ(u, Eigen::Vector2d::Zero());
+  EXPECT_EQ(mpc.qp_iterations(), 0);
+  EXPECT_EQ(mpc.last_input(), Eigen::Vector2d::Zero());
+  // A window passed with the step does not need one held.
+  EXPECT_EQ(mpc.step(Eigen::Vector4d(1.0, 0, -1.0, 0), constant_window(0, 0), u), Status::kOk);
+  EXPECT_GT(u.norm(), 0.0);
+  // Once a window is held, the plain step uses it.
+  ASSERT_EQ(mpc.set_reference(constant_window(1.0, -1.0)), Status::kOk);
+  EXPECT_EQ(mpc.step(Eigen::Vector4d(1.0, 0, -1.0, 0), u), Status::kOk);
+  EXPECT_LT(u.norm(), 1e-12);  // at the reference, at rest
+}
+
+// ---------------------------------------------------------------- horizon given once
+
+TEST(MpcHorizon, ZeroMeansTheCompiledHorizon) {
+  MpcSettings<double> s = paper_settings();
+  s.horizon = 0;
+  EXPECT_TRUE(Mpc<double>::check(QuadParams<double>::paper(), s).empty());
+  EXPECT_TRUE((Mpc<double, 3>::check(QuadParams<double>::paper(), s).empty()));
+  Mpc<double, 3> mpc(QuadParams<double>::paper(), s);
+  EXPECT_EQ(mpc.settings().horizon, 3);
+  s.horizon = 3;
+  Mpc<double, 3> same(QuadParams<double>::paper(), s);
+  EXPECT_EQ(mpc.hessian(), same.hessian());
+  s.horizon = -1;  // still rejected, by name
+  const auto issues = Mpc<double>::check(QuadParams<double>::paper(), s);
+  ASSERT_FALSE(issues.empty());
+  EXPECT_EQ(issues[0].field, "mpc.horizon");
+}
+
+// ---------------------------------------------------------------- model / data split
+
+struct Problem {
+  Eigen::Vector4d xi;
+  Mpc<double>::ReferenceWindow window;
+};
+
+std::vector<Problem> random_problems(unsigned seed, int n) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> d(-1, 1);
+  std::vector<Problem> out;
+  Eigen::Vector4d xi = Eigen::Vector4d::Zero();
+  for (int k = 0; k < n; ++k) {
+    for (int i = 0; i < 4; ++i) xi(i) += 0.1 * d(rng);  // a slowly wandering state
+    Problem p{xi, constant_window(d(rng), d(rng))};
+    p.window.row(1).setConstant(0.5 * d(rng));
+    out.push_back(p);
+  }
+  return out;
+}
+
+// Two MpcData on one MpcModel give exactly what two Mpc give, interleaved, with each data's
+// warm start its own; under kScheduled the model's owner reschedules it and every data follows.
+TEST(MpcModelData, TwoDataOnOneModelEqualTwoMpc) {
+  const QuadParams<double> quad = QuadParams<double>::paper();
+  for (const bool scheduled : {false, true}) {
+    SCOPED_TRACE(scheduled ? "scheduled" : "fixed");
+    const MpcOptions<double> o = scheduled ? scheduled_options() : MpcOptions<double>{};
+    smcmpc::MpcModel<double, 10> model(quad, paper_settings(), o);
+    smcmpc::MpcData<double, 10> d1(model), d2(model);
+    Mpc<double> a(quad, paper_settings(), o), b(quad, paper_settings(), o);
+    const auto p1 = random_problems(1, 300), p2 = random_problems(2, 300);
+    int differing_iterations = 0;
+    for (std::size_t k = 0; k < p1.size(); ++k) {
+      if (scheduled && k % 7 == 3) {
+        const double F = quad.hover_thrust_N() * (0.8 + 0.05 * double(k % 9));
+        ASSERT_EQ(model.update_thrust(F), a.update_thrust(F));
+        ASSERT_EQ(b.update_thrust(F), Status::kOk);
+        ASSERT_EQ(model.rebuild_count(), a.rebuild_count());
+      }
+      Eigen::Vector2d u1, u2, ua, ub;
+      const Status s1 = d1.step(model, p1[k].xi, p1[k].window, u1);
+      const Status sa = a.step(p1[k].xi, p1[k].window, ua);
+      const Status s2 = d2.step(model, p2[k].xi, p2[k].window, u2);
+      const Status sb = b.step(p2[k].xi, p2[k].window, ub);
+      ASSERT_EQ(s1, sa);
+      ASSERT_EQ(s2, sb);
+      ASSERT_EQ(u1, ua) << k;
+      ASSERT_EQ(u2, ub) << k;
+      ASSERT_EQ(d1.solution(), a.solution());
+      ASSERT_EQ(d2.solution(), b.solution());
+      ASSERT_EQ(d1.qp_iterations(), a.qp_iterations());
+      ASSERT_EQ(d2.qp_iterations(), b.qp_iterations());
+      differing_iterations += d1.qp_iterations() != d2.qp_iterations();
+    }
+    EXPECT_GT(differing_iterations, 0);  // the two warm starts really are separate
+    if (scheduled) EXPECT_GT(model.rebuild_count(), 30);
+  }
+}
+
+// A data object stepped on another model refactorises for it (it remembers which model its QP
+// factorisation belongs to), and a copied Mpc steps as the original.
+TEST(MpcModelData, DataFollowsTheModelItIsSteppedOnAndCopiesStepAlike) {
+  const QuadParams<double> quad = QuadParams<double>::paper();
+  MpcSettings<double> heavy = paper_settings();
+  heavy.R *= 50.0;
+  const smcmpc::MpcModel<double, 10> m1(quad, paper_settings()), m2(quad, heavy);
+  smcmpc::MpcData<double, 10> d(m1);
+  Mpc<double> ref2(quad, heavy);
+  const auto p = random_problems(3, 50);
+  Eigen::Vector2d u, ur;
+  ASSERT_EQ(d.step(m1, p[0].xi, p[0].window, u), Status::kOk);
+  d.reset();
+  for (const auto& q : p) {
+    ASSERT_EQ(d.step(m2, q.xi, q.window, u), ref2.step(q.xi, q.window, ur));
+    // Not bit for bit: BoxQp chooses how it factorises from how many solves the last Hessian
+    // served, so the rounding may differ in the last bits. m1's answer differs by ~1e-2.
+    EXPECT_MATRIX_NEAR(u, ur, 1e-13);
+  }
+  Mpc<double> ref1(quad, paper_settings());
+  ASSERT_EQ(ref1.step(p[5].xi, p[5].window, ur), Status::kOk);
+  ASSERT_EQ(ref2.step(p[5].xi, p[5].window, u), Status::kOk);
+  EXPECT_GT((u - ur).norm(), 1e-3);  // the two models really differ here
+  Mpc<double> a(quad, paper_settings());
+  for (int k = 0; k < 10; ++k) (void)a.step(p[k].xi, p[k].window, u);
+  Mpc<double> b = a;
+  for (int k = 10; k < 50; ++k) {
+    ASSERT_EQ(a.step(p[k].xi, p[k].window, u), b.step(p[k].xi, p[k].window, ur));
+    ASSERT_EQ(u, ur);
+    ASSERT_EQ(a.qp_iterations(), b.qp_iterations());
+  }
+}
+
+// The model's positive-definiteness test (a Cholesky attempt) against the definition.
+TEST(MpcModelData, CholeskyTestSeparatesDefiniteFromIndefinite) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> d(-1, 1);
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::Matrix<double, 6, 6> M;
+    for (int i = 0; i < 36; ++i) M(i) = d(rng);
+    Eigen::Matrix<double, 6, 1> shift;
+    for (int i = 0; i < 6; ++i) shift(i) = 0.5 * d(rng);
+    Eigen::Matrix<double, 6, 6> H = M * M.transpose();
+    H.diagonal() += shift;
+    // Independent: Sylvester's criterion (every leading principal minor positive).
+    bool pd = true;
+    for (int k = 1; k <= 6; ++k) pd = pd && H.topLeftCorner(k, k).determinant() > 1e-12;
+    EXPECT_EQ(smcmpc::detail::cholesky_succeeds(H), pd) << H;
+  }
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Identity();
+  H(3, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(smcmpc::detail::cholesky_succeeds(H));
 }
 
 }  // namespace

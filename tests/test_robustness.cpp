@@ -25,7 +25,6 @@ class PointTrajectory final : public Trajectory<double> {
     out.pos_m = p_;
     if (nan_from_ <= t && t < nan_until_) out.pos_m(0) = kNaN;
   }
-  double default_duration_s() const noexcept override { return 10; }
   /// Makes evaluate() return NaN in x for t in [from, until).
   void nan_between(double from, double until) {
     nan_from_ = from;

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <limits>
 #include <sstream>
+#include <utility>
 
 #include "alloc_counter.hpp"
 #include "test_support.hpp"
@@ -75,7 +76,7 @@ TYPED_TEST_SUITE(TrajectoryTest, test::Scalars);
 TYPED_TEST(TrajectoryTest, HelixMatchesEqs67To69AtStartQuarterAndEnd) {
   using S = TypeParam;
   const HelixTrajectory<S> helix;
-  EXPECT_NEAR(value_of(helix.default_duration_s()), 60.0, 0.0);  // ERRATA E6
+  EXPECT_NEAR(value_of(helix.duration_s()), 60.0, 0.0);  // ERRATA E6
   EXPECT_EQ(helix.breakpoint_count(), 0);
   for (const double t : {0.0, 15.0, 37.3, 60.0}) {
     TrajectoryPoint<S> p;
@@ -103,7 +104,7 @@ TYPED_TEST(TrajectoryTest, HelixMatchesEqs67To69AtStartQuarterAndEnd) {
 TYPED_TEST(TrajectoryTest, WaypointMatchesEqs70To72AtStartAndEnd) {
   using S = TypeParam;
   const WaypointTrajectory<S> wp;
-  EXPECT_NEAR(value_of(wp.default_duration_s()), 80.0, 0.0);
+  EXPECT_NEAR(value_of(wp.duration_s()), 80.0, 0.0);
   TrajectoryPoint<S> p;
   wp.evaluate(S(0), p);  // first pieces
   EXPECT_MATRIX_NEAR(test::values(p.pos_m), Eigen::Vector3d(0.5, 0, 1), (tol<S>(1e-15, 1e-6)));
@@ -168,9 +169,10 @@ TEST(Trajectory, DerivativesMatchCentralFiniteDifferences) {
   const WaypointTrajectory<double> wp;
   const double h = 1e-4;
   int checked = 0;
-  for (const Trajectory<double>* tr : {static_cast<const Trajectory<double>*>(&helix),
-                                       static_cast<const Trajectory<double>*>(&wp)}) {
-    for (double t = 0.013; t < value_of(tr->default_duration_s()); t += 0.0917) {
+  const std::pair<const Trajectory<double>*, double> cases[2] = {{&helix, helix.duration_s()},
+                                                                 {&wp, wp.duration_s()}};
+  for (const auto& [tr, duration_s] : cases) {
+    for (double t = 0.013; t < duration_s; t += 0.0917) {
       bool near_bp = false;
       for (int i = 0; i < tr->breakpoint_count(); ++i) {
         near_bp = near_bp || std::abs(t - tr->breakpoint(i)) < 1e-3;
@@ -297,7 +299,6 @@ class Hold final : public Trajectory<double> {
   }
   int breakpoint_count() const noexcept override { return 1; }
   double breakpoint(int) const noexcept override { return 1.0; }
-  double default_duration_s() const noexcept override { return 2.0; }
 };
 
 TEST(Trajectory, UserTrajectoriesUseTheSameInterface) {

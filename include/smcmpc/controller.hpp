@@ -10,6 +10,10 @@
 /// are zero, as the paper says (or, optionally, the reference rate comes from the MPC's own plan).
 /// psi_r and z_r with their derivatives come from the trajectory at every inner tick.
 ///
+/// References come either from a Trajectory (step(t, x, traj, out): the window is sampled at the
+/// outer steps, yaw and altitude every tick) or from a plain ReferenceInput the caller fills each
+/// cycle (step(t, x, ref, out), reference.hpp); on the same samples both give identical outputs.
+///
 /// For a simulator that evaluates the inner law continuously (ERRATA E9): call outer_step() at
 /// the outer rate and inner() inside the right-hand side; inner() is const and a pure function of
 /// (t, x, trajectory, held outer output).
@@ -26,11 +30,12 @@
 #include <string>
 
 #include "smcmpc/attitude_reference.hpp"
-#include "smcmpc/dynamics.hpp"
 #include "smcmpc/mixer.hpp"
 #include "smcmpc/mpc.hpp"
 #include "smcmpc/params.hpp"
+#include "smcmpc/reference.hpp"
 #include "smcmpc/smc.hpp"
+#include "smcmpc/state.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/trajectory.hpp"
 #include "smcmpc/types.hpp"
@@ -81,6 +86,15 @@ struct ControllerConfig {
     c.smc_options = SmcOptions<Scalar>::sampled(Scalar(1) / c.inner_rate_hz);
     c.attitude_mode = AttitudeMode::kExact;
     return c;
+  }
+
+  /// Sets the inner (step()) rate [Hz]. A sampled SMC (smc_options.period_s > 0) follows: its
+  /// period becomes 1 / inner_rate_hz, so the Smc built from this config sizes its band for the
+  /// new period (ERRATA E9); a continuous law (period 0) stays continuous. The outer rate must
+  /// still divide the new rate (Controller::check says so if not).
+  void set_inner_rate(const Scalar& inner_hz) {
+    inner_rate_hz = inner_hz;
+    if (value_of(smc_options.period_s) > 0.0) smc_options.period_s = Scalar(1) / inner_hz;
   }
 
   /// Inner ticks per outer step, rounded (valid only when check() is empty).
@@ -152,8 +166,9 @@ struct ControllerOutput {
 };
 
 namespace detail {
-/// Severity used to pick the "worst" status of a tick: data errors first, then QP/model
-/// problems, then guards that were active, then iteration caps.
+/// Severity used to pick the "worst" status of a tick: data errors first (a non-finite state,
+/// then a missing or non-finite reference), then QP/model problems, then guards that were
+/// active, then iteration caps.
 constexpr int severity(Status s) noexcept {
   switch (s) {
     case Status::kOk:
@@ -165,6 +180,7 @@ constexpr int severity(Status s) noexcept {
     case Status::kVirtualControlInfeasible:
       return 3;
     case Status::kTrajectoryNonFinite:
+    case Status::kNoReference:  // the MPC had nothing to track: as bad as a NaN reference
       return 5;
     case Status::kNonFiniteInput:
       return 6;
@@ -182,9 +198,10 @@ struct OuterHold {
   Scalar phi_r = Scalar(0), theta_r = Scalar(0);          ///< [rad]
   Scalar phi_r_dot = Scalar(0), theta_r_dot = Scalar(0);  ///< [rad/s] (kFromPlan only)
   Scalar t_s = Scalar(0);                                 ///< time of the outer step [s]
-  TrajectoryPoint<Scalar> traj_point{};  ///< the path at t_s (fallback for a NaN trajectory)
-  bool valid = false;                    ///< an outer step has run since reset()
-  Status status = Status::kOk;           ///< of that outer step
+  /// Yaw and altitude references at t_s (the fallback for a NaN trajectory or reference).
+  InnerReference<Scalar> inner_ref{};
+  bool valid = false;           ///< an outer step has run since reset()
+  Status status = Status::kOk;  ///< of that outer step
   int qp_iterations = 0;
 };
 
@@ -193,6 +210,7 @@ template <typename Scalar, int N = 10>
 class Controller {
  public:
   using MpcType = Mpc<Scalar, N>;
+  using Reference = ReferenceInput<Scalar, N>;
 
   /// Validates the whole configuration (throws ConfigError listing every bad field, named
   /// "controller.<member>.<field>"), then builds the SMC, the mixer and the MPC (Q_f from
@@ -206,7 +224,8 @@ class Controller {
     reset();
   }
 
-  /// Every problem with `config`, as the constructor would report it. Allocates.
+  /// Every problem with `config`, as the constructor would report it, without throwing (also
+  /// with -fno-exceptions). Allocates.
   static ConfigIssues check(const ControllerConfig<Scalar>& config) {
     const std::string p = "controller";
     ConfigIssues issues = config.check_wiring(p);
@@ -216,20 +235,12 @@ class Controller {
     add(config.quad.check(p + ".quad"));
     add(config.smc.check(p + ".smc"));
     add(config.smc_options.check(p + ".smc_options"));
-    add(config.mpc.check(p + ".mpc"));
+    add(MpcType::Model::with_horizon(config.mpc).check(p + ".mpc"));  // horizon 0: N
     add(config.mpc_options.check(p + ".mpc_options"));
     if (!issues.empty()) return issues;
     // The members' own construction-time checks (the SMC's sampled-data check of ERRATA E9,
     // the MPC's horizon and DARE), renamed into the controller's namespace.
-    try {
-      Smc<Scalar> probe(config.quad, config.smc, config.smc_options);
-      (void)probe;
-    } catch (const ConfigError& e) {
-      for (ConfigIssue i : e.issues()) {
-        i.field = p + "." + i.field;
-        issues.push_back(i);
-      }
-    }
+    add(Smc<Scalar>::check(config.quad, config.smc, config.smc_options, p + "."));
     add(MpcType::check(config.quad, config.mpc, config.mpc_options, p + "."));
     return issues;
   }
@@ -242,132 +253,64 @@ class Controller {
   /// step runs on the next good tick.
   Status step(const Scalar& t_s, const State<Scalar>& x, const Trajectory<Scalar>& traj,
               ControllerOutput<Scalar>& out) noexcept {
-    const bool due = outer_pending_ || (tick_ % ratio_ == 0);
-    ++tick_;
-    if (!is_finite(t_s) || !all_finite(x)) {
-      outer_pending_ = due;
-      out = last_safe_;
-      out.outer_updated = false;
-      out.qp_iterations = 0;
-      out.outer_status = Status::kOk;
-      out.status = Status::kNonFiniteInput;
-      return out.status;
-    }
-    Status so = Status::kOk;
-    if (due) {
-      so = outer_step(t_s, x, traj);
-      outer_pending_ = false;
-    }
-    const Status si = inner(t_s, x, traj, out);
-    out.outer_updated = due;
-    out.qp_iterations = due ? hold_.qp_iterations : 0;
-    out.outer_status = so;
-    out.status = detail::worse(si, so);
-    if (all_finite(out.omega_rad_s)) last_safe_ = out;
-    return out.status;
+    return step_impl(t_s, x, traj, out);
   }
+
+  /// The same tick on references the caller gives directly: `ref.window` (read only when the
+  /// MPC runs on this tick, see outer_due()) and `ref.inner` (every tick). A non-finite window
+  /// keeps the MPC's last good one (or holds the current position before the first), a
+  /// non-finite `ref.inner` falls back to the one of the last outer step; both report
+  /// kTrajectoryNonFinite, exactly as a trajectory giving NaN.
+  Status step(const Scalar& t_s, const State<Scalar>& x, const Reference& ref,
+              ControllerOutput<Scalar>& out) noexcept {
+    return step_impl(t_s, x, ref, out);
+  }
+
+  /// True if the next step() runs the outer MPC (and so reads ReferenceInput::window).
+  bool outer_due() const noexcept { return outer_pending_ || (tick_ % ratio_ == 0); }
 
   /// The outer half: samples the reference window (ERRATA E11), runs the MPC (with the thrust
   /// fed back only under ThrustModel::kScheduled), turns u(k) into (phi_r, theta_r) and holds
   /// them. NaN/Inf state: kNonFiniteInput, hold unchanged.
   Status outer_step(const Scalar& t_s, const State<Scalar>& x,
                     const Trajectory<Scalar>& traj) noexcept {
-    using namespace state_index;
     if (!is_finite(t_s) || !all_finite(x)) return Status::kNonFiniteInput;
-    Status st = Status::kOk;
-    if (config_.mpc_options.thrust_model == ThrustModel::kScheduled) {
-      // The latest achieved thrust: what the mixer would produce now with the held references.
-      ControllerOutput<Scalar> now;
-      (void)inner(t_s, x, traj, now);
-      st = detail::worse(st, mpc_.update_thrust(now.wrench_achieved(3)));
-    }
-    const typename MpcType::Xi xi = MpcType::xi_from_state(x);  // Eq. (43)
-    Status sr = mpc_.update_reference(traj, t_s);               // ERRATA E11
-    if (sr != Status::kOk && !mpc_.has_reference()) {
-      // No good window yet: hold the current position, zero velocity.
-      typename MpcType::ReferenceWindow w;
-      for (int i = 0; i <= N; ++i) w.col(i) << xi(0), Scalar(0), xi(2), Scalar(0);
-      (void)mpc_.set_reference(w);
-    }
-    st = detail::worse(st, sr);
-    Vec2<Scalar> u;
-    const Status sm = mpc_.step(xi, u);  // Eqs. (61)-(62)
-    st = detail::worse(st, sm);
-    AttitudeAngles<Scalar> ang;
-    const Status sa = attitude_reference(u, x(kPsi), config_.attitude_mode, ang);  // (63)-(64)
-    st = detail::worse(st, sa);
-    if (sa == Status::kNonFiniteInput) ang = AttitudeAngles<Scalar>{};
-    hold_.u_xy = u;
-    hold_.phi_r = ang.phi_rad;
-    hold_.theta_r = ang.theta_rad;
-    hold_.phi_r_dot = Scalar(0);
-    hold_.theta_r_dot = Scalar(0);
-    if (config_.reference_rates == ReferenceRates::kFromPlan) plan_rates(x(kPsi), ang);
-    hold_.t_s = t_s;
+    typename MpcType::ReferenceWindow w;
+    const Status sw = MpcType::sample_reference(traj, t_s, config_.mpc.dt_s, w);  // ERRATA E11
     TrajectoryPoint<Scalar> p;
     traj.evaluate(t_s, p);
-    if (point_finite(p)) hold_.traj_point = p;
-    hold_.valid = true;
-    hold_.status = st;
-    hold_.qp_iterations = mpc_.qp_iterations();
-    return st;
+    return outer_core(t_s, x, w, sw, InnerReference<Scalar>::from(p), point_finite(p));
+  }
+
+  /// The outer half on a window the caller gives (ref.window; ref.inner is the fallback held
+  /// for the inner loop). NaN/Inf state: kNonFiniteInput, hold unchanged.
+  Status outer_step(const Scalar& t_s, const State<Scalar>& x, const Reference& ref) noexcept {
+    if (!is_finite(t_s) || !all_finite(x)) return Status::kNonFiniteInput;
+    const Status sw = all_finite(ref.window) ? Status::kOk : Status::kTrajectoryNonFinite;
+    return outer_core(t_s, x, ref.window, sw, ref.inner, ref.inner.finite());
   }
 
   /// The inner half: SMC (Eqs. (20)-(35)) on the held roll/pitch references and the path's
   /// yaw and altitude at t, then the mixer (Eqs. (36)-(37)). const: changes nothing, so it can
-  /// be evaluated inside an ODE right-hand side. A NaN trajectory falls back to the path point
-  /// held at the last outer step (kTrajectoryNonFinite); a NaN state gives the SMC's safe hover
-  /// wrench (kNonFiniteInput). Leaves outer_updated, qp_iterations and outer_status at
-  /// false / 0 / kOk.
+  /// be evaluated inside an ODE right-hand side. A NaN trajectory falls back to the yaw and
+  /// altitude references held at the last outer step (kTrajectoryNonFinite); a NaN state gives
+  /// the SMC's safe hover wrench (kNonFiniteInput). Leaves outer_updated, qp_iterations and
+  /// outer_status at false / 0 / kOk.
   Status inner(const Scalar& t_s, const State<Scalar>& x, const Trajectory<Scalar>& traj,
                ControllerOutput<Scalar>& out) const noexcept {
-    Status st = Status::kOk;
     TrajectoryPoint<Scalar> p;
     traj.evaluate(t_s, p);
-    if (!is_finite(t_s) || !point_finite(p)) {
-      p = hold_.traj_point;
-      st = Status::kTrajectoryNonFinite;
-    }
-    SmcReference<Scalar> ref;
-    ref.phi = hold_.phi_r;
-    ref.theta = hold_.theta_r;
-    if (config_.reference_rates == ReferenceRates::kFromPlan && is_finite(t_s)) {
-      const Scalar tau = t_s - hold_.t_s;  // first-order hold between outer steps
-      ref.phi = hold_.phi_r + hold_.phi_r_dot * tau;
-      ref.theta = hold_.theta_r + hold_.theta_r_dot * tau;
-      ref.phi_dot = hold_.phi_r_dot;
-      ref.theta_dot = hold_.theta_r_dot;
-    }
-    ref.psi = p.yaw_rad;
-    ref.psi_dot = p.yaw_rate_rad_s;
-    ref.psi_ddot = p.yaw_acc_rad_s2;
-    ref.z = p.pos_m(2);
-    ref.z_dot = p.vel_m_s(2);
-    ref.z_ddot = p.acc_m_s2(2);
-    SmcOutput<Scalar> so;
-    out.smc_status = smc_.step(x, ref, so);  // Eqs. (20)-(35)
-    MixerOutput<Scalar> mo;
-    out.mixer_status = mixer_.mix(so.wrench, mo);  // Eqs. (36)-(37), ERRATA E8
-    out.omega_rad_s = mo.omega_rad_s;
-    out.u_xy = hold_.u_xy;
-    out.phi_r = ref.phi;
-    out.theta_r = ref.theta;
-    out.phi_r_dot = ref.phi_dot;
-    out.theta_r_dot = ref.theta_dot;
-    out.psi_r = ref.psi;
-    out.z_r = ref.z;
-    out.wrench_cmd = so.wrench;
-    out.wrench_achieved = mo.wrench_achieved;
-    out.surface = so.surface;
-    out.saturated_low = mo.saturated_low;
-    out.saturated_high = mo.saturated_high;
-    out.outer_updated = false;
-    out.qp_iterations = 0;
-    out.outer_status = Status::kOk;
-    st = detail::worse(st, out.smc_status);
-    st = detail::worse(st, out.mixer_status);
-    out.status = st;
-    return st;
+    return inner_core(t_s, x, InnerReference<Scalar>::from(p), point_finite(p), out);
+  }
+
+  /// The inner half on yaw and altitude references the caller gives (same fallbacks).
+  Status inner(const Scalar& t_s, const State<Scalar>& x, const InnerReference<Scalar>& ref,
+               ControllerOutput<Scalar>& out) const noexcept {
+    return inner_core(t_s, x, ref, ref.finite(), out);
+  }
+  Status inner(const Scalar& t_s, const State<Scalar>& x, const Reference& ref,
+               ControllerOutput<Scalar>& out) const noexcept {
+    return inner(t_s, x, ref.inner, out);
   }
 
   /// Back to the state after construction: tick 0, level references, no warm start, hover as
@@ -405,6 +348,129 @@ class Controller {
   static const ControllerConfig<Scalar>& validated(const ControllerConfig<Scalar>& c) {
     throw_if_invalid(check(c));
     return c;
+  }
+
+  /// step() for either source of references (Trajectory or Reference).
+  template <typename Source>
+  Status step_impl(const Scalar& t_s, const State<Scalar>& x, const Source& src,
+                   ControllerOutput<Scalar>& out) noexcept {
+    const bool due = outer_due();
+    ++tick_;
+    if (!is_finite(t_s) || !all_finite(x)) {
+      outer_pending_ = due;
+      out = last_safe_;
+      out.outer_updated = false;
+      out.qp_iterations = 0;
+      out.outer_status = Status::kOk;
+      out.status = Status::kNonFiniteInput;
+      return out.status;
+    }
+    Status so = Status::kOk;
+    if (due) {
+      so = outer_step(t_s, x, src);
+      outer_pending_ = false;
+    }
+    const Status si = inner(t_s, x, src, out);
+    out.outer_updated = due;
+    out.qp_iterations = due ? hold_.qp_iterations : 0;
+    out.outer_status = so;
+    out.status = detail::worse(si, so);
+    if (all_finite(out.omega_rad_s)) last_safe_ = out;
+    return out.status;
+  }
+
+  /// The outer step on a window `w` (status `sw` of its sampling) and the inner references at
+  /// t_s (`inner_now`, finite if `inner_ok`). t_s and x are finite.
+  Status outer_core(const Scalar& t_s, const State<Scalar>& x,
+                    const typename MpcType::ReferenceWindow& w, Status sw,
+                    const InnerReference<Scalar>& inner_now, bool inner_ok) noexcept {
+    using namespace state_index;
+    Status st = Status::kOk;
+    if (config_.mpc_options.thrust_model == ThrustModel::kScheduled) {
+      // The latest achieved thrust: what the mixer would produce now with the held references.
+      ControllerOutput<Scalar> now;
+      (void)inner_core(t_s, x, inner_now, inner_ok, now);
+      st = detail::worse(st, mpc_.update_thrust(now.wrench_achieved(3)));
+    }
+    const typename MpcType::Xi xi = MpcType::xi_from_state(x);  // Eq. (43)
+    // ERRATA E11: a non-finite window keeps the last good one.
+    const Status sr = sw == Status::kOk ? mpc_.set_reference(w) : sw;
+    if (sr != Status::kOk && !mpc_.has_reference()) {
+      // No good window yet: hold the current position, zero velocity.
+      typename MpcType::ReferenceWindow here;
+      for (int i = 0; i <= N; ++i) here.col(i) << xi(0), Scalar(0), xi(2), Scalar(0);
+      (void)mpc_.set_reference(here);
+    }
+    st = detail::worse(st, sr);
+    Vec2<Scalar> u;
+    const Status sm = mpc_.step(xi, u);  // Eqs. (61)-(62)
+    st = detail::worse(st, sm);
+    AttitudeAngles<Scalar> ang;
+    const Status sa = attitude_reference(u, x(kPsi), config_.attitude_mode, ang);  // (63)-(64)
+    st = detail::worse(st, sa);
+    if (sa == Status::kNonFiniteInput) ang = AttitudeAngles<Scalar>{};
+    hold_.u_xy = u;
+    hold_.phi_r = ang.phi_rad;
+    hold_.theta_r = ang.theta_rad;
+    hold_.phi_r_dot = Scalar(0);
+    hold_.theta_r_dot = Scalar(0);
+    if (config_.reference_rates == ReferenceRates::kFromPlan) plan_rates(x(kPsi), ang);
+    hold_.t_s = t_s;
+    if (inner_ok) hold_.inner_ref = inner_now;
+    hold_.valid = true;
+    hold_.status = st;
+    hold_.qp_iterations = mpc_.qp_iterations();
+    return st;
+  }
+
+  /// The inner step on yaw and altitude references `r_in` (used only if `r_ok` and t_s finite;
+  /// else the held ones, kTrajectoryNonFinite).
+  Status inner_core(const Scalar& t_s, const State<Scalar>& x, const InnerReference<Scalar>& r_in,
+                    bool r_ok, ControllerOutput<Scalar>& out) const noexcept {
+    Status st = Status::kOk;
+    const bool use_in = is_finite(t_s) && r_ok;
+    const InnerReference<Scalar>& r = use_in ? r_in : hold_.inner_ref;
+    if (!use_in) st = Status::kTrajectoryNonFinite;
+    SmcReference<Scalar> ref;
+    ref.phi = hold_.phi_r;
+    ref.theta = hold_.theta_r;
+    if (config_.reference_rates == ReferenceRates::kFromPlan && is_finite(t_s)) {
+      const Scalar tau = t_s - hold_.t_s;  // first-order hold between outer steps
+      ref.phi = hold_.phi_r + hold_.phi_r_dot * tau;
+      ref.theta = hold_.theta_r + hold_.theta_r_dot * tau;
+      ref.phi_dot = hold_.phi_r_dot;
+      ref.theta_dot = hold_.theta_r_dot;
+    }
+    ref.psi = r.psi_rad;
+    ref.psi_dot = r.psi_dot_rad_s;
+    ref.psi_ddot = r.psi_ddot_rad_s2;
+    ref.z = r.z_m;
+    ref.z_dot = r.z_dot_m_s;
+    ref.z_ddot = r.z_ddot_m_s2;
+    SmcOutput<Scalar> so;
+    out.smc_status = smc_.step(x, ref, so);  // Eqs. (20)-(35)
+    MixerOutput<Scalar> mo;
+    out.mixer_status = mixer_.mix(so.wrench, mo);  // Eqs. (36)-(37), ERRATA E8
+    out.omega_rad_s = mo.omega_rad_s;
+    out.u_xy = hold_.u_xy;
+    out.phi_r = ref.phi;
+    out.theta_r = ref.theta;
+    out.phi_r_dot = ref.phi_dot;
+    out.theta_r_dot = ref.theta_dot;
+    out.psi_r = ref.psi;
+    out.z_r = ref.z;
+    out.wrench_cmd = so.wrench;
+    out.wrench_achieved = mo.wrench_achieved;
+    out.surface = so.surface;
+    out.saturated_low = mo.saturated_low;
+    out.saturated_high = mo.saturated_high;
+    out.outer_updated = false;
+    out.qp_iterations = 0;
+    out.outer_status = Status::kOk;
+    st = detail::worse(st, out.smc_status);
+    st = detail::worse(st, out.mixer_status);
+    out.status = st;
+    return st;
   }
 
   static bool point_finite(const TrajectoryPoint<Scalar>& p) noexcept {

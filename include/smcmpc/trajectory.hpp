@@ -33,7 +33,8 @@ struct TrajectoryPoint {
 };
 
 /// A reference trajectory. Derive from it to fly your own. evaluate() must not allocate or
-/// throw; it may be called at any t (also before 0 and after default_duration_s()).
+/// throw; it may be called at any t (also before 0 and after the end of a flight). How long to
+/// fly it is the caller's choice (the simulator's SimSettings::duration_s), not the path's.
 template <typename Scalar>
 class Trajectory {
  public:
@@ -47,8 +48,6 @@ class Trajectory {
     (void)i;
     return Scalar(0);
   }
-  /// How long the paper flies this trajectory [s].
-  virtual Scalar default_duration_s() const noexcept = 0;
 };
 
 namespace detail {
@@ -121,7 +120,8 @@ class HelixTrajectory final : public Trajectory<Scalar> {
     out.yaw_acc_rad_s2 = Scalar(0);
   }
 
-  Scalar default_duration_s() const noexcept override { return p_.duration_s; }
+  /// How long the paper flies it: one period, 60 s (ERRATA E6) [s].
+  Scalar duration_s() const noexcept { return p_.duration_s; }
 
  private:
   HelixParams<Scalar> p_;
@@ -225,8 +225,8 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
         return Scalar(0);
     }
   }
-  /// Eqs. (70)-(72) end at 80 s.
-  Scalar default_duration_s() const noexcept override { return Scalar(80); }
+  /// Eqs. (70)-(72) end at 80 s (ERRATA E6) [s].
+  Scalar duration_s() const noexcept { return Scalar(80); }
 };
 
 }  // namespace smcmpc

@@ -72,8 +72,7 @@ bool parse_preset(const std::string& s, Preset& out) noexcept {
 }
 
 void set_inner_rate(ControllerConfigD& cfg, double inner_rate_hz) {
-  cfg.inner_rate_hz = inner_rate_hz;
-  if (cfg.smc_options.period_s > 0.0) cfg.smc_options.period_s = 1.0 / inner_rate_hz;
+  cfg.set_inner_rate(inner_rate_hz);  // a sampled SMC follows (the library's rule)
 }
 
 void set_inner_mode(FlightSetup& s, InnerMode mode) {

@@ -26,7 +26,13 @@ StateD paper_initial_state() {
 
 ConfigIssues SimSettings::check(const std::string& prefix) const {
   ConfigIssues out = integrator.check(prefix + ".integrator");
-  detail::check_nonnegative(out, prefix + ".duration_s", duration_s);
+  // No default length: a trajectory does not carry one (the paper's 60 s / 80 s, ERRATA E6, are
+  // paper_case(c).duration_s).
+  if (!(duration_s > 0.0) || !std::isfinite(duration_s)) {
+    out.push_back({prefix + ".duration_s", duration_s,
+                   "must be > 0 and finite: the length of the run [s] (the paper cases: "
+                   "paper_case(c).duration_s, 60 s helix / 80 s waypoints, ERRATA E6)"});
+  }
   for (int i = 0; i < 12; ++i) {
     detail::check_finite(out, prefix + ".x0(" + std::to_string(i) + ")", x0(i));
   }
@@ -95,8 +101,7 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
   ControllerD ctrl(cfg);  // validates cfg (throws ConfigError naming the field)
   const double rate_hz = value_of(cfg.inner_rate_hz);
   const long ratio = std::lround(value_of(cfg.inner_rate_hz) / value_of(cfg.outer_rate_hz));
-  const double duration_s =
-      settings.duration_s > 0.0 ? settings.duration_s : value_of(traj.default_duration_s());
+  const double duration_s = settings.duration_s;  // > 0, checked above
   const long ticks = static_cast<long>(std::floor(duration_s * rate_hz + 1e-6));
   const bool continuous = settings.inner_mode == InnerMode::kContinuous;
   const bool profile = settings.profile;

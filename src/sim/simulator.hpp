@@ -31,7 +31,8 @@ StateD paper_initial_state();
 
 struct SimSettings {
   InnerMode inner_mode = InnerMode::kSampled;
-  double duration_s = 0.0;  ///< 0: the trajectory's default_duration_s()
+  /// Length of the run [s]; must be set (> 0). The paper's flights: paper_case(c).duration_s.
+  double duration_s = 0.0;
   IntegratorSettings integrator;
   StateD x0 = paper_initial_state();
   bool profile = false;  ///< time the controller, integrator and logging separately

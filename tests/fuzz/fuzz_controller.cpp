@@ -1,7 +1,8 @@
 // Fuzzes the whole cascade (Controller::step: MPC every 10th tick, SMC, mixer) with fuzzed
 // states, including NaN, Inf, 100 m off the path and 50 rad/s rates, and a trajectory that can
-// return NaN: the rotor speeds are always finite and inside [0, w_max], and a non-finite input
-// or reference never yields Status::kOk.
+// return NaN, given either as a Trajectory or as a ReferenceInput with the same samples: the
+// rotor speeds are always finite and inside [0, w_max], and a non-finite input or reference
+// never yields Status::kOk.
 #include <limits>
 
 #include "fuzz_common.hpp"
@@ -16,7 +17,6 @@ class FuzzTrajectory final : public smcmpc::Trajectory<double> {
   void evaluate(const double&, smcmpc::TrajectoryPoint<double>& out) const noexcept override {
     out = p;
   }
-  double default_duration_s() const noexcept override { return 1.0; }
 };
 
 }  // namespace
@@ -30,6 +30,8 @@ extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, std::size_t siz
   c.reset();
   const double w_max = c.mixer().params().omega_max_rad_s();
   FuzzTrajectory traj;
+  const bool direct = in.ConsumeBool();  // the ReferenceInput overload
+  ReferenceInput<double, 10> ref;
   const int ticks = in.ConsumeIntegralInRange<int>(1, 25);
   for (int k = 0; k < ticks && in.remaining_bytes() > 0; ++k) {
     State<double> x;
@@ -39,12 +41,25 @@ extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, std::size_t siz
     traj.p.acc_m_s2.setZero();
     traj.p.yaw_rad = in.ConsumeBool() ? 0.0 : fuzz::next_double(in, -1, 1);
     ControllerOutput<double> out;
-    const Status s = c.step(0.001 * k, x, traj, out);
+    const bool due = c.outer_due();  // the window is read only then
+    Status s = Status::kOk;
+    if (direct) {
+      for (int i = 0; i <= 10; ++i) {
+        ref.window.col(i) << traj.p.pos_m(0), traj.p.vel_m_s(0), traj.p.pos_m(1), traj.p.vel_m_s(1);
+      }
+      ref.inner = InnerReference<double>::from(traj.p);
+      s = c.step(0.001 * k, x, ref, out);
+    } else {
+      s = c.step(0.001 * k, x, traj, out);
+    }
     FUZZ_CHECK(out.omega_rad_s.allFinite());
     FUZZ_CHECK((out.omega_rad_s.array() >= 0.0).all());
     FUZZ_CHECK((out.omega_rad_s.array() <= w_max * (1 + 1e-12)).all());
-    const bool finite = x.allFinite() && traj.p.pos_m.allFinite() && traj.p.vel_m_s.allFinite() &&
-                        std::isfinite(traj.p.yaw_rad);
+    const bool horizontal =
+        traj.p.pos_m.head<2>().allFinite() && traj.p.vel_m_s.head<2>().allFinite();
+    const bool finite = x.allFinite() && std::isfinite(traj.p.pos_m(2)) &&
+                        std::isfinite(traj.p.vel_m_s(2)) && std::isfinite(traj.p.yaw_rad) &&
+                        (horizontal || (direct && !due));
     if (!finite) FUZZ_CHECK(s != Status::kOk);
   }
   return 0;
