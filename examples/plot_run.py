@@ -1,9 +1,9 @@
 #!/usr/bin/python3
-"""Turns smcmpc-fly's CSV logs into the paper's figures (PNG).
+"""Turns smcmpc-fly's logs (CSV, or .npy from --format npy) into the paper's figures (PNG).
 
-    plot_run.py RUN.csv [RUN2.csv ...] [--out DIR] [--prefix NAME] [--dpi N]
+    plot_run.py RUN.csv|RUN.npy [RUN2.csv ...] [--out DIR] [--prefix NAME] [--dpi N]
 
-For each CSV (and the JSON summary beside it, if present) it writes <name>_path3d.png,
+For each log (and the JSON summary beside it, if present) it writes <name>_path3d.png,
 <name>_position.png, <name>_angles.png, <name>_effort.png, <name>_thrusts.png and
 <name>_virtual.png (Figs. 3-8 / 9-14 of the paper). Without matplotlib it says so and exits 0,
 so that a build target calling it still succeeds.
@@ -16,6 +16,12 @@ import sys
 
 
 def load(path):
+    if path.endswith(".npy"):
+        # NumPy's own reader: a structured array, one float64 field per CSV column.
+        import numpy as np
+
+        a = np.load(path)
+        return {name: a[name].tolist() for name in a.dtype.names}
     with open(path, newline="") as f:
         reader = csv.reader(f)
         header = next(reader)
@@ -36,7 +42,7 @@ def load(path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("csv", nargs="+", help="CSV log(s) written by smcmpc-fly --out")
+    ap.add_argument("csv", nargs="+", help="log(s) written by smcmpc-fly --out: .csv or .npy")
     ap.add_argument("--out", help="folder for the PNGs (default: beside each CSV)")
     ap.add_argument("--prefix", help="file name prefix (default: the CSV's stem and folder)")
     ap.add_argument("--dpi", type=int, default=110)

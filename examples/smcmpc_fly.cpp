@@ -1,5 +1,6 @@
 // smcmpc-fly: flies one of the paper's cases (Sec. IV) in the simulation harness and writes
-// <case>.csv (every tick) and <case>.json (IAE of ERRATA E13 and run statistics) to --out.
+// <case>.csv (every tick; or <case>.npy with --format npy) and <case>.json (IAE of ERRATA E13
+// and run statistics) to --out.
 //
 //   smcmpc-fly --case helix                      # digital preset: sampled 1 kHz inner loop
 //   smcmpc-fly --case waypoints --preset paper   # continuous inner loop, the paper's sign rule
@@ -88,15 +89,17 @@ int main(int argc, char** argv) {
   const std::string& out_dir = opt.out_dir;
 
   // Output files: a folder that cannot be written is a usage error (exit 2), found before flying.
-  std::unique_ptr<CsvTickLogger> csv;
+  std::unique_ptr<TickObserver> csv;  // the tick log, CSV or .npy
   std::string csv_path, json_path;
   if (!out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(out_dir, ec);
-    csv_path = (std::filesystem::path(out_dir) / (std::string(info_case.name) + ".csv")).string();
+    csv_path = (std::filesystem::path(out_dir) /
+                (std::string(info_case.name) + "." + to_string(opt.log_format)))
+                   .string();
     json_path = (std::filesystem::path(out_dir) / (std::string(info_case.name) + ".json")).string();
     try {
-      csv = std::make_unique<CsvTickLogger>(csv_path, opt.log_every);
+      csv = make_tick_logger(opt.log_format, csv_path, opt.log_every);
       std::FILE* probe = std::fopen(json_path.c_str(), "w");
       if (probe == nullptr) throw std::runtime_error("cannot write " + json_path);
       std::fclose(probe);
@@ -133,14 +136,14 @@ int main(int argc, char** argv) {
   info.disturbance = opt.disturbance;
   info.Jr_kgm2 = setup.cfg.quad.Jr_kgm2;
   info.integrator = settings.integrator;
-  info.restart_on_input_jumps =
-      settings.restart_on_input_jumps || settings.integrator.kind == IntegratorKind::kCvodeBdf;
+  info.restart_on_input_jumps = restarts_at_input_jumps(settings);
   info.paper_iae = info_case.paper_iae;
   info.paper_table = info_case.table;
   info.u_min = setup.cfg.mpc.u_min;
   info.u_max = setup.cfg.mpc.u_max;
   info.rotor_thrust_max_N = setup.cfg.quad.b_Ns2 * setup.cfg.quad.omega_sq_max();
   info.csv_path = csv_path;
+  info.log_format = opt.log_format;
   if (!json_path.empty()) {
     try {
       write_summary_json(json_path, info, res);

@@ -1,13 +1,16 @@
-# smcmpc::sim: the compiled simulation harness (CVODE integrator, RK4, multirate scheduler, CSV
-# and JSON output). SUNDIALS is a private dependency: its headers stay in src/sim/*.cpp and
-# src/sim/sundials_compat.hpp; the public headers (src/sim/*.hpp) include only smcmpc and Eigen.
+# smcmpc::sim: the compiled simulation harness (CVODE and ARKODE integrators, RK4, multirate
+# scheduler, CSV / .npy and JSON output). SUNDIALS is a private dependency: its headers stay in
+# src/sim/*.cpp and src/sim/sundials_compat.hpp; the public headers (src/sim/*.hpp) include only
+# smcmpc and Eigen.
 find_package(SUNDIALS 6.0 REQUIRED CONFIG)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 
 set(SMCMPC_SIM_SOURCES
   sim/integrator.cpp
   sim/cvode_integrator.cpp
-  sim/csv_writer.cpp)
+  sim/arkode_integrator.cpp
+  sim/csv_writer.cpp
+  sim/npy_writer.cpp)
 # The multirate scheduler on top of the controller (include/smcmpc/controller.hpp).
 list(APPEND SMCMPC_SIM_SOURCES sim/simulator.cpp sim/cases.cpp sim/output.cpp)
 set(SMCMPC_SIM_HAS_SIMULATOR ON PARENT_SCOPE)
@@ -19,7 +22,7 @@ target_include_directories(smcmpc_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_features(smcmpc_sim PUBLIC cxx_std_17)
 target_link_libraries(smcmpc_sim
   PUBLIC smcmpc::smcmpc smcmpc_instances nlohmann_json::nlohmann_json
-  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunnonlinsolfixedpoint
+  PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunnonlinsolfixedpoint
           SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)
 if(SMCMPC_SIM_HAS_SIMULATOR)
   target_compile_definitions(smcmpc_sim PUBLIC SMCMPC_SIM_HAS_SIMULATOR=1)

@@ -1,6 +1,7 @@
 // smcmpc-fly (examples/smcmpc_fly.cpp, src/sim/fly_cli.hpp): the parser in process, and the
 // real binary as a child process for its exit codes, messages and files, including the
-// failures of issue #8: an unwritable folder, a full disk, a CVODE failure and SIGINT.
+// failures of issue #8: an unwritable folder, a full disk, a CVODE failure and SIGINT; and the
+// integrators and log formats of issue #16.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -10,8 +11,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -108,6 +111,26 @@ TEST(FlyCli, ParsesOverrides) {
   EXPECT_TRUE(o.quiet);
 }
 
+TEST(FlyCli, ParsesIntegratorsAndLogFormats) {
+  FlyOptions o;
+  FlyParse p = parse({"--integrator", "arkode-erk", "--erk-method", "ARKODE_DORMAND_PRINCE_7_4_5",
+                      "--format", "npy"},
+                     o);
+  ASSERT_TRUE(p.run) << p.text;
+  EXPECT_EQ(o.settings.integrator.kind, IntegratorKind::kArkodeErk);
+  EXPECT_EQ(o.settings.integrator.erk_method, "ARKODE_DORMAND_PRINCE_7_4_5");
+  EXPECT_EQ(o.log_format, LogFormat::kNpy);
+  EXPECT_TRUE(restarts_at_input_jumps(o.settings));  // ERK restarts at every tick
+  for (const char* k : {"cvode-adams", "cvode-bdf", "rk4", "arkode-erk"}) {
+    FlyOptions q;
+    p = parse({"--integrator", k}, q);
+    ASSERT_TRUE(p.run) << p.text;
+    EXPECT_STREQ(to_string(q.settings.integrator.kind), k);
+    EXPECT_EQ(q.settings.integrator.erk_method, IntegratorSettings{}.erk_method);
+    EXPECT_EQ(q.log_format, LogFormat::kCsv);  // the default
+  }
+}
+
 TEST(FlyCli, HelpIsTextWithExitZero) {
   FlyOptions o;
   const FlyParse p = parse({"--help"}, o);
@@ -137,6 +160,10 @@ TEST(FlyCli, RejectsBadValuesByName) {
       {{"--duration", "1e300"}, "ticks"},        // unbounded work
       {{"--max-order", "13"}, "--max-order"},
       {{"--log-every", "0"}, "--log-every"},
+      {{"--integrator", "euler"}, "--integrator"},
+      {{"--erk-method", "ARKODE_SDIRK_2_1_2"}, "--erk-method"},
+      {{"--format", "hdf5"}, "--format"},
+      {{"--format"}, "--format"},
       {{"--case"}, "--case"},  // missing value
       // 4 Hz: lambda T = 1.25 >= 1, the sampled SMC cannot be sized (the probe Controller says).
       {{"--inner-rate", "4", "--outer-rate", "4"}, "controller.smc.lambda_phi"},
@@ -246,9 +273,16 @@ TEST(FlyBinary, HelpExitsZero) {
 TEST(FlyBinary, BadFlagsAndValuesExitTwoWithOneLine) {
   const fs::path d = scratch("bad");
   const std::vector<std::vector<std::string>> bad = {
-      {"--bogus"},           {"--rtol", "-1"},     {"--rtol", "nan"},
-      {"--duration", "inf"}, {"--case", "spiral"}, {"--inner-rate", "1000", "--outer-rate", "300"},
+      {"--bogus"},
+      {"--rtol", "-1"},
+      {"--rtol", "nan"},
+      {"--duration", "inf"},
+      {"--case", "spiral"},
+      {"--inner-rate", "1000", "--outer-rate", "300"},
       {"--rtol", "1e-300"},  // a ConfigError from the settings' check, on one line
+      {"--integrator", "arkode"},
+      {"--format", "json"},
+      {"--erk-method", "RK4"},
   };
   for (const auto& args : bad) {
     const Proc p = fly({args}, d);
@@ -285,6 +319,118 @@ TEST(FlyBinary, ShortRunWritesCsvAndJson) {
     EXPECT_GT(j["iae"][k].get<double>(), 0.0) << k;
   }
   EXPECT_DOUBLE_EQ(j["sim_time_s"].get<double>(), 0.5);
+  EXPECT_EQ(data_rows(slurp(d / "o" / "waypoints.csv")), 500);
+}
+
+/// The .npy file as a reader of our own sees it: column names, the header's row count, data.
+struct Npy {
+  std::vector<std::string> names;
+  long rows = -1;
+  std::vector<double> data;
+};
+
+Npy read_npy(const fs::path& path) {
+  const std::string b = slurp(path);
+  Npy f;
+  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0 || b[6] != 1 || b[7] != 0) return f;
+  const std::size_t hlen = static_cast<unsigned char>(b[8]) |
+                           (static_cast<std::size_t>(static_cast<unsigned char>(b[9])) << 8);
+  if ((10 + hlen) % 64 != 0 || b.size() < 10 + hlen) return f;
+  const std::string h = b.substr(10, hlen);
+  for (std::size_t p = h.find("('"); p != std::string::npos; p = h.find("('", p + 1)) {
+    const std::size_t q = h.find('\'', p + 2);
+    if (h.compare(q, 9, "', '<f8')") != 0) return f;
+    f.names.push_back(h.substr(p + 2, q - p - 2));
+  }
+  const std::size_t sp = h.find("'shape': (");
+  if (sp == std::string::npos) return f;
+  f.rows = std::stol(h.substr(sp + 10));
+  f.data.resize((b.size() - 10 - hlen) / sizeof(double));
+  std::memcpy(f.data.data(), b.data() + 10 + hlen, f.data.size() * sizeof(double));
+  return f;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : line) {
+    if (c == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+TEST(FlyBinary, NpyLogHoldsTheCsvValues) {
+  // The same flight logged both ways: the .npy has the CSV's columns, its rows, and every value
+  // equal to the CSV's to the CSV's printed precision (9 decimals, or 10 significant digits).
+  const fs::path d = scratch("npy");
+  const std::vector<std::string> flight = {"--case", "waypoints", "--duration", "0.3", "--quiet"};
+  Launch lc{flight}, ln{flight};
+  lc.args.insert(lc.args.end(), {"--out", (d / "c").string()});
+  ln.args.insert(ln.args.end(), {"--out", (d / "n").string(), "--format", "npy"});
+  ASSERT_EQ(fly(lc, d).exit_code, 0);
+  const Proc pn = fly(ln, d);
+  ASSERT_EQ(pn.exit_code, 0) << pn.err;
+  EXPECT_FALSE(fs::exists(d / "n" / "waypoints.csv"));
+  const auto j = nlohmann::json::parse(slurp(d / "n" / "waypoints.json"));
+  EXPECT_EQ(j["config"]["log_format"], "npy");
+  EXPECT_EQ(j["config"]["log"], (d / "n" / "waypoints.npy").string());
+  const Npy npy = read_npy(d / "n" / "waypoints.npy");
+  std::istringstream csv(slurp(d / "c" / "waypoints.csv"));
+  std::string line;
+  std::getline(csv, line);
+  const std::vector<std::string> header = split(line);
+  ASSERT_EQ(npy.names, header);
+  ASSERT_EQ(npy.rows, 300);
+  const std::size_t nc = header.size();
+  ASSERT_EQ(npy.data.size(), 300 * nc);
+  long row = 0, compared = 0;
+  while (std::getline(csv, line)) {
+    const std::vector<std::string> f = split(line);
+    ASSERT_EQ(f.size(), nc);
+    for (std::size_t c = 0; c + 1 < nc; ++c) {
+      const double v = npy.data[row * nc + c], printed = std::stod(f[c]);
+      EXPECT_NEAR(v, printed, 5.01e-10 * std::max(1.0, std::abs(v))) << header[c] << " row " << row;
+      ++compared;
+    }
+    // status: the CSV's name, the .npy's code (0 = ok).
+    EXPECT_EQ(f[nc - 1] == "ok", npy.data[row * nc + nc - 1] == 0.0) << row;
+    ++row;
+  }
+  EXPECT_EQ(row, 300);
+  EXPECT_EQ(compared, 300 * static_cast<long>(nc - 1));
+}
+
+TEST(FlyBinary, NpyLogOfAFailingRunHoldsEveryTick) {
+  // As the CSV: the run that fails keeps every computed row, and the header says how many.
+  const fs::path d = scratch("npy_fail");
+  const Proc p = fly({{"--duration", "3", "--quiet", "--rtol", "1e-13", "--atol", "1e-16", "--out",
+                       (d / "o").string(), "--format", "npy"}},
+                     d);
+  EXPECT_EQ(p.exit_code, 1);
+  const auto j = nlohmann::json::parse(slurp(d / "o" / "helix.json"));
+  const long ticks = j["stats"]["ticks"].get<long>();
+  EXPECT_GT(ticks, 10);
+  const Npy npy = read_npy(d / "o" / "helix.npy");
+  EXPECT_EQ(npy.rows, ticks);
+  EXPECT_EQ(npy.data.size(), static_cast<std::size_t>(ticks) * npy.names.size());
+}
+
+TEST(FlyBinary, ArkodeErkRunWritesItsIntegrator) {
+  const fs::path d = scratch("erk");
+  const Proc p = fly({{"--case", "waypoints", "--duration", "0.5", "--quiet", "--integrator",
+                       "arkode-erk", "--out", (d / "o").string()}},
+                     d);
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const auto j = nlohmann::json::parse(slurp(d / "o" / "waypoints.json"));
+  EXPECT_EQ(j["config"]["integrator"], "arkode-erk");
+  EXPECT_EQ(j["config"]["restart_on_input_jumps"], true);
+  EXPECT_EQ(j["stats"]["integrator_restarts"].get<long>(), 500);
   EXPECT_EQ(data_rows(slurp(d / "o" / "waypoints.csv")), 500);
 }
 

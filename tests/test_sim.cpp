@@ -1,10 +1,15 @@
-// The simulation harness (src/sim): CVODE and RK4 on open-loop plant runs, failure messages,
-// the CSV writer; and, when the controller is present, short closed-loop runs of the scheduler.
+// The simulation harness (src/sim): CVODE, ARKODE ERK and RK4 on open-loop plant runs, failure
+// messages, the CSV and .npy writers; and, when the controller is present, short closed-loop
+// runs of the scheduler.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -13,6 +18,7 @@
 
 #include "alloc_counter.hpp"
 #include "sim/csv_writer.hpp"
+#include "sim/npy_writer.hpp"
 #ifdef SMCMPC_SIM_HAS_SIMULATOR
 #include "sim/cases.hpp"
 #include "sim/output.hpp"
@@ -137,7 +143,7 @@ TEST_P(SimIntegrator, MatchesRk4OnZohWobble) {
 
 INSTANTIATE_TEST_SUITE_P(Kinds, SimIntegrator,
                          ::testing::Values(IntegratorKind::kCvodeAdams, IntegratorKind::kCvodeBdf,
-                                           IntegratorKind::kRk4),
+                                           IntegratorKind::kRk4, IntegratorKind::kArkodeErk),
                          [](const auto& info) {
                            std::string n = to_string(info.param);
                            for (auto& c : n) c = (c == '-') ? '_' : c;
@@ -154,13 +160,74 @@ TEST(SimIntegrator, TighterToleranceConverges) {
   EXPECT_LT(err_tight, err_loose);
 }
 
+TEST(SimIntegrator, ArkodeErkTighterToleranceConverges) {
+  // Against RK4 at 0.1 ms (its own error ~1e-12 here): the ERK error falls with its tolerance,
+  // and at its defaults it is already below the 1e-6 m the issue asks of a whole flight.
+  const StateD ref = fly(IntegratorKind::kRk4, 800);
+  const IntegratorSettings d;
+  const double err_default =
+      (fly(IntegratorKind::kArkodeErk, 800, d.rtol, d.atol) - ref).head<3>().cwiseAbs().maxCoeff();
+  const double err_tight =
+      (fly(IntegratorKind::kArkodeErk, 800, 1e-10, 1e-12) - ref).head<3>().cwiseAbs().maxCoeff();
+  EXPECT_LT(err_tight, 1e-9);
+  EXPECT_LT(err_default, 1e-7);
+  EXPECT_LE(err_tight, err_default);
+}
+
+TEST(SimIntegrator, ArkodeErkEveryTableRuns) {
+  // Each table erk_methods() offers is accepted by ARKODE and integrates the ZOH wobble.
+  const StateD ref = fly(IntegratorKind::kRk4, 200);
+  const auto q = QuadParams<double>::paper();
+  for (const std::string& m : erk_methods()) {
+    ZohPlant plant(q);
+    IntegratorSettings s;
+    s.kind = IntegratorKind::kArkodeErk;
+    s.erk_method = m;
+    s.rtol = 1e-9;
+    s.atol = 1e-11;
+    auto integ = make_integrator(s, plant);
+    StateD x = start_state();
+    for (long k = 0; k < 200; ++k) {
+      plant.omega = wobble(q, k);
+      integ->reset(k / 1000.0, x, 1e-3);
+      integ->advance_to((k + 1) / 1000.0, x);
+    }
+    EXPECT_MATRIX_NEAR(x.head<3>(), ref.head<3>(), 1e-7) << m;
+    EXPECT_EQ(integ->stats().restarts, 200) << m;
+    EXPECT_GE(integ->stats().steps, 200) << m;
+  }
+}
+
+TEST(SimIntegrator, ArkodeErkRestartKeepsTheStepSize) {
+  // A restart at every tick with the tick as the hint: the steps a tick takes stay the same
+  // with and without the hint's help after the first tick, i.e. the restart does not fall back
+  // to a tiny first step (which would cost many steps per tick).
+  const auto q = QuadParams<double>::paper();
+  ZohPlant plant(q);
+  IntegratorSettings s;
+  s.kind = IntegratorKind::kArkodeErk;
+  auto integ = make_integrator(s, plant);
+  StateD x = start_state();
+  for (long k = 0; k < 500; ++k) {
+    plant.omega = wobble(q, k);
+    integ->reset(k / 1000.0, x, 1e-3);
+    integ->advance_to((k + 1) / 1000.0, x);
+  }
+  const IntegratorStats st = integ->stats();
+  EXPECT_EQ(st.restarts, 500);
+  EXPECT_LT(st.steps, 2 * 500);  // about one step per tick at the default tolerances
+  EXPECT_GE(st.steps, 500);
+  EXPECT_EQ(st.rhs_evals, plant.calls);
+}
+
 TEST(SimIntegrator, StopsExactlyAtDisturbanceOnset) {
   // A disturbance that starts between two ticks: stopping at it gives the same answer as RK4
   // with a sub-step boundary there; stepping over it blindly would not.
   const ConstantDisturbance<double> gust(Vec3<double>(0.5, -0.3, 0.2), Vec3<double>::Zero(),
                                          0.0105);
   const auto q = QuadParams<double>::paper();
-  for (IntegratorKind kind : {IntegratorKind::kCvodeAdams, IntegratorKind::kRk4}) {
+  for (IntegratorKind kind :
+       {IntegratorKind::kCvodeAdams, IntegratorKind::kRk4, IntegratorKind::kArkodeErk}) {
     ZohPlant plant(q);
     plant.omega.setConstant(hover_speed(q));
     plant.dist = &gust;
@@ -212,6 +279,49 @@ TEST(SimIntegrator, CvodeFailureNamesFlagAndTime) {
   }
 }
 
+TEST(SimIntegrator, ArkodeErkFailureNamesFlagAndTime) {
+  PoisonedPlant sys;
+  IntegratorSettings s;
+  s.kind = IntegratorKind::kArkodeErk;
+  auto integ = make_integrator(s, sys);
+  StateD x = StateD::Ones();
+  integ->reset(0.0, x);
+  integ->advance_to(0.2, x);
+  try {
+    integ->advance_to(0.5, x);
+    FAIL() << "expected an IntegratorError";
+  } catch (const IntegratorError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("ERKStep failed at t = 0.2"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("ARK_"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("target 0.5"), std::string::npos) << msg;
+    EXPECT_LT(e.flag(), 0);
+    EXPECT_GE(e.time_s(), 0.2);
+    EXPECT_LE(e.time_s(), 0.26);
+    EXPECT_TRUE(all_finite(x));  // the last good solution is handed back
+  }
+}
+
+TEST(SimIntegrator, ArkodeErkTooMuchWorkIsReported) {
+  const auto q = QuadParams<double>::paper();
+  ZohPlant plant(q);
+  plant.omega = wobble(q, 3);
+  IntegratorSettings s;
+  s.kind = IntegratorKind::kArkodeErk;
+  s.max_steps = 3;
+  s.rtol = 1e-12;
+  s.atol = 1e-14;
+  auto integ = make_integrator(s, plant);
+  StateD x = start_state();
+  integ->reset(0.0, x);
+  try {
+    integ->advance_to(5.0, x);
+    FAIL() << "expected an IntegratorError";
+  } catch (const IntegratorError& e) {
+    EXPECT_NE(std::string(e.what()).find("ARK_TOO_MUCH_WORK"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SimIntegrator, TooMuchWorkIsReported) {
   const auto q = QuadParams<double>::paper();
   ZohPlant plant(q);
@@ -256,6 +366,7 @@ TEST(SimIntegrator, RejectsBadSettingsByName) {
       {[](IntegratorSettings& b) { b.initial_step_s = -1e-3; }, "integrator.initial_step_s"},
       {[](IntegratorSettings& b) { b.max_order = 13; }, "integrator.max_order"},
       {[](IntegratorSettings& b) { b.rtol = 1e-16; }, "integrator.rtol"},
+      {[](IntegratorSettings& b) { b.erk_method = "ARKODE_SDIRK_2_1_2"; }, "integrator.erk_method"},
   };
   for (const Bad& b : bad) {
     IntegratorSettings t;
@@ -268,7 +379,8 @@ TEST(SimIntegrator, RejectsBadSettingsByName) {
 
 TEST(SimIntegrator, TimeMustMoveForward) {
   ZohPlant plant(QuadParams<double>::paper());
-  for (IntegratorKind kind : {IntegratorKind::kCvodeAdams, IntegratorKind::kRk4}) {
+  for (IntegratorKind kind :
+       {IntegratorKind::kCvodeAdams, IntegratorKind::kRk4, IntegratorKind::kArkodeErk}) {
     IntegratorSettings s;
     s.kind = kind;
     auto integ = make_integrator(s, plant);
@@ -341,6 +453,195 @@ TEST(SimCsv, UnwritablePathThrowsWithPath) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent_dir_smcmpc/x.csv"), std::string::npos);
   }
+}
+
+/// The fixed-point text of the CSV for a in [1e-4, 1e9), written the plain way (snprintf of
+/// the same rounded integer, trailing zeros dropped): the reference for CsvWriter's digits.
+std::string fixed_reference(double v) {
+  const double a = std::fabs(v);
+  const auto scaled = static_cast<long long>(a * 1e9 + 0.5);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%s%lld.%09lld", v < 0 ? "-" : "", scaled / 1000000000LL,
+                scaled % 1000000000LL);
+  std::string t = buf;
+  while (t.back() == '0') t.pop_back();
+  if (t.back() == '.') t.pop_back();
+  return t;
+}
+
+TEST(SimCsv, FixedPointDigitsMatchAPlainFormatter) {
+  // Property test over many magnitudes and both signs, one field per row (field()) and a
+  // whole row at once (fields()): the digits are those of the plain formatter above.
+  const std::string path = ::testing::TempDir() + "smcmpc_csv_digits.csv";
+  std::vector<double> vals;
+  std::uint64_t state = 0x9E3779B97F4A7C15ULL;
+  auto next = [&state]() {  // xorshift64*: reproducible, no <random> distribution differences
+    state ^= state >> 12;
+    state ^= state << 25;
+    state ^= state >> 27;
+    return (state * 0x2545F4914F6CDD1DULL) >> 11;
+  };
+  for (int i = 0; i < 20000; ++i) {
+    const double mant = 1.0 + static_cast<double>(next()) / 9007199254740992.0;  // [1, 2)
+    const int e = static_cast<int>(next() % 43) - 13;                            // 2^-13..2^29
+    double v = std::ldexp(mant, e);
+    if (next() % 2) v = -v;
+    if (std::fabs(v) >= 1e-4 && std::fabs(v) < 1e9) vals.push_back(v);
+  }
+  for (double v : {1e-4, 0.001, 0.5, 1.0, 9.999999999, 10.0, 99.5, 100.0, 123456789.123456789,
+                   999999999.9999999, -0.0001234, 0.000100001}) {
+    vals.push_back(v);
+  }
+  {
+    CsvWriter w(path);
+    for (double v : vals) {
+      w.field(v);
+      w.end_row();
+    }
+    w.fields(vals.data(), static_cast<int>(vals.size()));
+    w.end_row();
+  }
+  const std::string text = slurp(path);
+  std::istringstream in(text);
+  std::string line;
+  for (double v : vals) {
+    ASSERT_TRUE(std::getline(in, line));
+    EXPECT_EQ(line, fixed_reference(v)) << std::to_string(v);
+  }
+  ASSERT_TRUE(std::getline(in, line));
+  std::string expected;
+  for (double v : vals) expected += (expected.empty() ? "" : ",") + fixed_reference(v);
+  EXPECT_EQ(line, expected);
+  std::remove(path.c_str());
+}
+
+TEST(SimCsv, SmallNumbersMatchToCharsGeneralTenDigits) {
+  // CsvWriter writes |v| < 1e-4 with its own exact scientific formatter; std::to_chars (the
+  // general format, 10 significant digits) is the independent reference, on a million
+  // log-uniform values of both signs and the edges (powers of ten, values that round up to the
+  // next decade or to 1e-4, the smallest and largest handled).
+  const std::string path = ::testing::TempDir() + "smcmpc_csv_sci.csv";
+  std::vector<double> vals;
+  std::uint64_t state = 0x2545F4914F6CDD1DULL;
+  auto next = [&state]() {
+    state ^= state >> 12;
+    state ^= state << 25;
+    state ^= state >> 27;
+    return state * 0x2545F4914F6CDD1DULL;
+  };
+  for (int i = 0; i < 1000000; ++i) {
+    const double u = static_cast<double>(next() >> 11) / 9007199254740992.0;  // [0, 1)
+    double v = std::pow(10.0, -24.0 + 20.0 * u);                              // 1e-24 .. 1e-4
+    if (next() & 1) v = -v;
+    vals.push_back(v);
+  }
+  for (int d = -24; d <= -5; ++d) {
+    const double p10 = std::pow(10.0, d);
+    for (double v : {p10, std::nextafter(p10, 0.0), std::nextafter(p10, 1.0), 9.9999999995 * p10,
+                     9.99999999949 * p10, 9.9999999996 * p10, 1.00000000005 * p10}) {
+      vals.push_back(v);
+      vals.push_back(-v);
+    }
+  }
+  for (double v : {1e-20, 9.999999999e-5, 9.99999999949e-5, 9.9999999995e-5, 9.99999999951e-5,
+                   std::nextafter(1e-4, 0.0), 1.23456789012345e-7, 5e-324}) {
+    vals.push_back(v);
+  }
+  {
+    CsvWriter w(path);
+    for (std::size_t i = 0; i < vals.size(); i += 8) {
+      const int n = static_cast<int>(std::min<std::size_t>(8, vals.size() - i));
+      w.fields(vals.data() + i, n);
+      w.end_row();
+    }
+  }
+  std::ifstream in(path);
+  std::string line;
+  std::size_t i = 0, mismatches = 0;
+  while (std::getline(in, line)) {
+    std::size_t start = 0;
+    for (;;) {
+      const std::size_t comma = line.find(',', start);
+      const std::string got = line.substr(start, comma - start);
+      ASSERT_LT(i, vals.size());
+      char ref[64];
+      const auto r = std::to_chars(ref, ref + sizeof ref, vals[i], std::chars_format::general, 10);
+      const std::string want(ref, r.ptr);
+      if (got != want && ++mismatches <= 10) {
+        ADD_FAILURE() << "value " << i << ": wrote " << got << ", to_chars writes " << want;
+      }
+      ++i;
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+  }
+  EXPECT_EQ(i, vals.size());
+  EXPECT_EQ(mismatches, 0u);
+  std::remove(path.c_str());
+}
+
+/// A reader of our own for the .npy files NpyWriter writes (the test must not trust the writer
+/// to check itself): the header's fields, then the records.
+struct NpyFile {
+  std::vector<std::string> names;
+  long rows = -1;
+  std::vector<double> data;
+};
+
+NpyFile read_npy(const std::string& path) {
+  const std::string b = slurp(path);
+  NpyFile f;
+  if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0 || b[6] != 1 || b[7] != 0) return f;
+  const std::size_t hlen = static_cast<unsigned char>(b[8]) |
+                           (static_cast<std::size_t>(static_cast<unsigned char>(b[9])) << 8);
+  if ((10 + hlen) % 64 != 0 || b.size() < 10 + hlen) return f;
+  const std::string h = b.substr(10, hlen);
+  if (h.back() != '\n' || h.find("'fortran_order': False") == std::string::npos) return f;
+  for (std::size_t p = h.find("('"); p != std::string::npos; p = h.find("('", p + 1)) {
+    const std::size_t q = h.find('\'', p + 2);
+    if (h.compare(q, 9, "', '<f8')") != 0) return f;
+    f.names.push_back(h.substr(p + 2, q - p - 2));
+  }
+  const std::size_t sp = h.find("'shape': (");
+  if (sp == std::string::npos) return f;
+  f.rows = std::stol(h.substr(sp + 10));
+  const std::size_t n = (b.size() - 10 - hlen) / sizeof(double);
+  f.data.resize(n);
+  std::memcpy(f.data.data(), b.data() + 10 + hlen, n * sizeof(double));
+  return f;
+}
+
+TEST(SimNpy, HeaderIsNumpyFormatOneAndRowsRoundTrip) {
+  const std::string path = ::testing::TempDir() + "smcmpc_npy_test.npy";
+  const std::vector<std::string> cols = {"t", "x", "status"};
+  const double rows[3][3] = {{0.0, -1.5, 0.0},
+                             {0.001, std::numeric_limits<double>::quiet_NaN(), 3.0},
+                             {1e300, -0.0, 1.0 / 3.0}};
+  {
+    NpyWriter w(path, cols);
+    w.row(rows[0]);
+    w.flush();  // a header with 1 row, then more rows after it
+    EXPECT_EQ(read_npy(path).rows, 1);
+    w.row(rows[1]);
+    w.row(rows[2]);
+    EXPECT_EQ(w.rows(), 3);
+  }  // the destructor writes the rest and the final count
+  const NpyFile f = read_npy(path);
+  EXPECT_EQ(f.names, cols);
+  ASSERT_EQ(f.rows, 3);
+  ASSERT_EQ(f.data.size(), 9u);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      // Bit for bit, NaN and -0 included.
+      EXPECT_EQ(std::memcmp(&f.data[3 * r + c], &rows[r][c], sizeof(double)), 0) << r << "," << c;
+    }
+  }
+  // The header's length does not depend on the row count, and stays a multiple of 64.
+  EXPECT_EQ(NpyWriter::header(cols, 0).size(), NpyWriter::header(cols, 123456789012L).size());
+  EXPECT_EQ(NpyWriter::header(cols, 7).size() % 64, 0u);
+  std::remove(path.c_str());
+  EXPECT_THROW(NpyWriter("/nonexistent_dir_smcmpc/x.npy", cols), std::runtime_error);
+  EXPECT_THROW(NpyWriter(path, {"it's"}), std::invalid_argument);
 }
 
 #ifdef SMCMPC_SIM_HAS_SIMULATOR
@@ -611,6 +912,7 @@ TEST(SimRun, RejectsBadSettingsByName) {
   bad.outer_rate_hz = 300;  // 1000 / 300 is not an integer
   EXPECT_THROW((void)simulate(bad, traj, dist, SimSettings{}), ConfigError);
   SimSettings t;
+  t.duration_s = 1.0;  // a run's length must be given (> 0)
   t.x0(4) = std::numeric_limits<double>::infinity();
   t.divergence_limit_m = 0;
   const ConfigIssues issues = t.check();

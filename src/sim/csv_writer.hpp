@@ -16,6 +16,7 @@ namespace smcmpc::sim {
 class CsvWriter {
  public:
   /// Opens (truncates) `path`. Throws std::runtime_error naming the path if it cannot.
+  /// `significant_digits` (for numbers outside the fixed-point range) is clamped to 1..17.
   explicit CsvWriter(const std::string& path, int significant_digits = 10);
   ~CsvWriter();
   CsvWriter(const CsvWriter&) = delete;
@@ -24,6 +25,8 @@ class CsvWriter {
   void header(const std::vector<std::string>& columns);
   /// Appends a field (a comma goes before every field but the first of a row).
   void field(double v);
+  /// field(v[0]) ... field(v[n - 1]), with one buffer check for all of them.
+  void fields(const double* v, int n);
   void field(long v);
   void field(const char* s);
   void end_row();
@@ -38,6 +41,8 @@ class CsvWriter {
  private:
   void sep();
   void reserve(std::size_t n);
+  /// Writes v at `p` (room for kMaxFieldChars reserved) and returns the end.
+  char* format(char* p, double v) const;
   void write_out();
   std::string path_;
   std::FILE* file_ = nullptr;

@@ -58,7 +58,8 @@ FlyParse usage(const std::string& msg) {
 
 /// The flags' raw values before they are applied to a preset.
 struct RawFlags {
-  std::string case_name = "helix", preset_name = "digital", inner_name, integrator_name;
+  std::string case_name = "helix", preset_name = "digital", inner_name, integrator_name, erk_method,
+              format = "csv";
   std::optional<double> inner_rate, outer_rate, duration, jr, rtol, atol, rk4_step;
   bool no_disturbance = false, quiet = false, restart_each = false, library_kernels = false;
   std::string out_dir;
@@ -101,9 +102,15 @@ void add_flags(CLI::App& app, RawFlags& f) {
   app.add_option("--atol", f.atol, "CVODE absolute tolerance (every state), default 1e-9")
       ->check(number_check(false));
   app.add_option("--integrator", f.integrator_name,
-                 "cvode-adams (default: Adams + fixed point), cvode-bdf (BDF + dense Newton) or "
-                 "rk4 (fixed step, see --rk4-step)")
-      ->check(CLI::IsMember({"cvode-adams", "cvode-bdf", "rk4"}));
+                 "cvode-adams (default: Adams + fixed point), cvode-bdf (BDF + dense Newton), "
+                 "arkode-erk (ARKODE's adaptive explicit Runge-Kutta, see --erk-method) or rk4 "
+                 "(fixed step, see --rk4-step)")
+      ->check(CLI::IsMember({"cvode-adams", "cvode-bdf", "arkode-erk", "rk4"}));
+  app.add_option("--erk-method", f.erk_method,
+                 "ARKODE's Butcher table for --integrator arkode-erk, by its ARKODE name, "
+                 "default " +
+                     IntegratorSettings{}.erk_method)
+      ->check(CLI::IsMember(erk_methods()));
   app.add_option("--max-steps", f.max_steps,
                  "CVODE's internal step limit per tick (mxstep), default 20000")
       ->check(CLI::Range(1L, 100000000L));
@@ -118,9 +125,15 @@ void add_flags(CLI::App& app, RawFlags& f) {
                "CVODE with libsundials' own serial vector kernels rather than the inlined ones "
                "(same arithmetic, slower; for comparison)");
   app.add_option("--out", f.out_dir,
-                 "folder for <case>.csv and <case>.json (created if missing); without it nothing "
-                 "is written");
-  app.add_option("--log-every", f.log_every, "write every n-th tick to the CSV, default 1")
+                 "folder for <case>.csv (or .npy, see --format) and <case>.json (created if "
+                 "missing); without it nothing is written");
+  app.add_option("--format", f.format,
+                 "the tick log's format: csv (<case>.csv, text) or npy (<case>.npy, NumPy's "
+                 "binary format: a structured array of float64 columns with the CSV's names, "
+                 "numpy.load() reads it; status as its numeric code)")
+      ->check(CLI::IsMember({"csv", "npy"}))
+      ->capture_default_str();
+  app.add_option("--log-every", f.log_every, "write every n-th tick to the log, default 1")
       ->check(CLI::Range(1, 1000000));
   app.add_flag("--quiet", f.quiet, "no progress line");
 }
@@ -158,8 +171,10 @@ void apply(const RawFlags& f, FlyOptions& o) {
   integ.max_order = f.max_order;
   integ.fast_vector_kernels = !f.library_kernels;
   if (f.max_steps > 0) integ.max_steps = f.max_steps;
-  if (f.integrator_name == "cvode-bdf") integ.kind = IntegratorKind::kCvodeBdf;
-  if (f.integrator_name == "rk4") integ.kind = IntegratorKind::kRk4;
+  if (!f.integrator_name.empty() && !parse_integrator_kind(f.integrator_name, integ.kind)) {
+    throw std::invalid_argument("--integrator: unknown integrator " + f.integrator_name);
+  }
+  if (!f.erk_method.empty()) integ.erk_method = f.erk_method;
   o.settings.inner_mode = o.setup.inner_mode;
   o.settings.restart_on_input_jumps = f.restart_each;
   o.settings.duration_s = f.duration ? *f.duration : paper_case(o.paper_case).duration_s;
@@ -175,6 +190,9 @@ void apply(const RawFlags& f, FlyOptions& o) {
   o.quiet = f.quiet;
   o.out_dir = f.out_dir;
   o.log_every = f.log_every;
+  if (!parse_log_format(f.format, o.log_format)) {
+    throw std::invalid_argument("--format: unknown format " + f.format);
+  }
   ControllerD probe(cfg);  // rejects bad values now, with the field's name
   (void)probe;
 }

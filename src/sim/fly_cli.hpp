@@ -8,6 +8,7 @@
 #include <string>
 
 #include "sim/cases.hpp"
+#include "sim/output.hpp"
 #include "sim/simulator.hpp"
 
 namespace smcmpc::sim {
@@ -29,7 +30,9 @@ struct FlyOptions {
   bool disturbance = true;  ///< false with --no-disturbance
   bool quiet = false;       ///< no progress line
   std::string out_dir;      ///< empty: nothing is written
-  int log_every = 1;        ///< CSV keeps every n-th tick
+  int log_every = 1;        ///< the log keeps every n-th tick
+  /// The tick log's format (--format): <case>.csv (default) or <case>.npy.
+  LogFormat log_format = LogFormat::kCsv;
   /// "digital", "paper", or "paper-sampled" (--preset paper --inner sampled: the plain
   /// 1 kHz law that chatters, ERRATA E9).
   std::string preset_label() const;

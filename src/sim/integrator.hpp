@@ -1,13 +1,15 @@
 /// @file
 /// ODE integrators for the 12-state plant: SUNDIALS CVODE (Adams + fixed point, or BDF + dense
-/// Newton) and a fixed-step classical RK4. Both advance exactly to a requested time and restart
-/// cleanly at a discontinuity. SUNDIALS stays behind the pimpl in cvode_integrator.cpp: nothing
-/// here includes it.
+/// Newton), SUNDIALS ARKODE's adaptive explicit Runge-Kutta (ERKStep) and a fixed-step classical
+/// RK4. All advance exactly to a requested time and restart cleanly at a discontinuity. SUNDIALS
+/// stays behind the pimpls in cvode_integrator.cpp and arkode_integrator.cpp: nothing here
+/// includes it.
 #pragma once
 
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "smcmpc/dynamics.hpp"
 
@@ -27,15 +29,21 @@ enum class IntegratorKind {
   kCvodeAdams,  ///< CVODE, Adams-Moulton + SUNNonlinSol_FixedPoint (non-stiff; the default)
   kCvodeBdf,    ///< CVODE, BDF + Newton with a dense linear solver (finite-difference Jacobian)
   kRk4,         ///< classical RK4 with a fixed step (for comparison and speed baselines)
+  /// ARKODE ERKStep: adaptive explicit Runge-Kutta (IntegratorSettings::erk_method). No
+  /// multistep history, so the jump of the held rotor speeds at every tick costs it nothing
+  /// but a restart of the step (the simulator restarts it at every input jump).
+  kArkodeErk,
 };
 
 const char* to_string(IntegratorKind k) noexcept;
+/// "cvode-adams", "cvode-bdf", "rk4" or "arkode-erk" (the CLI's --integrator); false if unknown.
+bool parse_integrator_kind(const std::string& s, IntegratorKind& out) noexcept;
 
 struct IntegratorSettings {
   IntegratorKind kind = IntegratorKind::kCvodeAdams;
-  double rtol = 1e-6;         ///< CVODE relative tolerance
-  double atol = 1e-9;         ///< CVODE absolute tolerance (same for every state)
-  long max_steps = 20000;     ///< CVODE internal steps per advance_to() call (mxstep)
+  double rtol = 1e-6;         ///< CVODE / ARKODE relative tolerance
+  double atol = 1e-9;         ///< CVODE / ARKODE absolute tolerance (same for every state)
+  long max_steps = 20000;     ///< CVODE / ARKODE internal steps per advance_to() call (mxstep)
   int fixed_point_accel = 0;  ///< Anderson acceleration vectors for the fixed-point solver
   double rk4_step_s = 1e-4;   ///< RK4 step upper bound; each interval uses equal sub-steps
   /// CVODE's first step after a (re)start [s]. 0: the caller's hint (the simulator passes the
@@ -48,6 +56,8 @@ struct IntegratorSettings {
   /// of libsundials' serial ones: same arithmetic, about 1.5x faster runs on this 12-state
   /// plant. Off: the library's own kernels (for comparison; tests check they agree).
   bool fast_vector_kernels = true;
+  /// ARKODE's Butcher table for kArkodeErk, by its ARKODE name (erk_methods() lists them).
+  std::string erk_method = "ARKODE_BOGACKI_SHAMPINE_4_2_3";
   /// Check every value; empty when valid.
   ConfigIssues check(const std::string& prefix = "integrator") const;
 };
@@ -90,7 +100,12 @@ class Integrator {
   virtual IntegratorKind kind() const noexcept = 0;
 };
 
-/// CVODE or RK4 per settings.kind. Throws ConfigError on bad settings. `sys` must outlive it.
+/// ARKODE's explicit Butcher tables that IntegratorSettings::erk_method accepts (embedded ones
+/// only: the step is adaptive).
+const std::vector<std::string>& erk_methods();
+
+/// CVODE, ARKODE or RK4 per settings.kind. Throws ConfigError on bad settings. `sys` must outlive
+/// it.
 std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings, OdeSystem& sys);
 
 }  // namespace smcmpc::sim

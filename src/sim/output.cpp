@@ -38,6 +38,30 @@ std::vector<std::string> csv_columns() {
           "status"};
 }
 
+void tick_values(const TickRecord& r, double (&v)[kLogColumns]) {
+  int n = 0;
+  v[n++] = r.t_s;
+  for (int i = 0; i < 12; ++i) v[n++] = r.x(i);
+  for (int i = 0; i < 3; ++i) v[n++] = r.ref.pos_m(i);
+  for (int i = 0; i < 3; ++i) v[n++] = r.ref.vel_m_s(i);
+  v[n++] = r.ref.yaw_rad;
+  v[n++] = r.ctrl.u_xy(0);
+  v[n++] = r.ctrl.u_xy(1);
+  v[n++] = r.ctrl.phi_r;
+  v[n++] = r.ctrl.theta_r;
+  for (int i = 0; i < 4; ++i) v[n++] = r.ctrl.wrench_cmd(i);
+  for (int i = 0; i < 4; ++i) v[n++] = r.ctrl.wrench_achieved(i);
+  for (int i = 0; i < 4; ++i) v[n++] = r.ctrl.omega_rad_s(i);
+  for (int i = 0; i < 4; ++i) v[n++] = r.rotor_thrust_N(i);
+  v[n++] = static_cast<double>(r.ctrl.saturated_low);  // kLogFirstIntegerColumn
+  v[n++] = static_cast<double>(r.ctrl.saturated_high);
+  v[n++] = r.ctrl.outer_updated ? 1.0 : 0.0;
+  v[n++] = static_cast<double>(r.ctrl.qp_iterations);
+  for (int i = 0; i < 3; ++i) v[n++] = r.dist_force_N(i);
+  for (int i = 0; i < 3; ++i) v[n++] = r.dist_torque_Nm(i);
+  v[n++] = static_cast<double>(static_cast<int>(r.status));
+}
+
 CsvTickLogger::CsvTickLogger(const std::string& path, int every)
     : csv_(path), every_(every < 1 ? 1 : every) {
   csv_.header(csv_columns());
@@ -45,30 +69,50 @@ CsvTickLogger::CsvTickLogger(const std::string& path, int every)
 
 void CsvTickLogger::on_tick(const TickRecord& r) {
   if (r.tick % every_ != 0) return;
-  csv_.field(r.t_s);
-  for (int i = 0; i < 12; ++i) csv_.field(r.x(i));
-  for (int i = 0; i < 3; ++i) csv_.field(r.ref.pos_m(i));
-  for (int i = 0; i < 3; ++i) csv_.field(r.ref.vel_m_s(i));
-  csv_.field(r.ref.yaw_rad);
-  csv_.field(r.ctrl.u_xy(0));
-  csv_.field(r.ctrl.u_xy(1));
-  csv_.field(r.ctrl.phi_r);
-  csv_.field(r.ctrl.theta_r);
-  for (int i = 0; i < 4; ++i) csv_.field(r.ctrl.wrench_cmd(i));
-  for (int i = 0; i < 4; ++i) csv_.field(r.ctrl.wrench_achieved(i));
-  for (int i = 0; i < 4; ++i) csv_.field(r.ctrl.omega_rad_s(i));
-  for (int i = 0; i < 4; ++i) csv_.field(r.rotor_thrust_N(i));
-  csv_.field(static_cast<long>(r.ctrl.saturated_low));
-  csv_.field(static_cast<long>(r.ctrl.saturated_high));
-  csv_.field(static_cast<long>(r.ctrl.outer_updated ? 1 : 0));
-  csv_.field(static_cast<long>(r.ctrl.qp_iterations));
-  for (int i = 0; i < 3; ++i) csv_.field(r.dist_force_N(i));
-  for (int i = 0; i < 3; ++i) csv_.field(r.dist_torque_Nm(i));
+  double v[kLogColumns];
+  tick_values(r, v);
+  csv_.fields(v, kLogFirstIntegerColumn);
+  for (int i = kLogFirstIntegerColumn; i < kLogFirstIntegerColumn + 4; ++i) {
+    csv_.field(static_cast<long>(v[i]));
+  }
+  csv_.fields(v + kLogFirstIntegerColumn + 4, kLogColumns - 1 - (kLogFirstIntegerColumn + 4));
   csv_.field(to_string(r.status));
   csv_.end_row();
 }
 
 void CsvTickLogger::on_finish() { csv_.flush(); }
+
+NpyTickLogger::NpyTickLogger(const std::string& path, int every)
+    : npy_(path, csv_columns()), every_(every < 1 ? 1 : every) {}
+
+void NpyTickLogger::on_tick(const TickRecord& r) {
+  if (r.tick % every_ != 0) return;
+  double v[kLogColumns];
+  tick_values(r, v);
+  npy_.row(v);
+}
+
+void NpyTickLogger::on_finish() { npy_.flush(); }
+
+const char* to_string(LogFormat f) noexcept { return f == LogFormat::kNpy ? "npy" : "csv"; }
+
+bool parse_log_format(const std::string& s, LogFormat& out) noexcept {
+  if (s == "csv") {
+    out = LogFormat::kCsv;
+    return true;
+  }
+  if (s == "npy") {
+    out = LogFormat::kNpy;
+    return true;
+  }
+  return false;
+}
+
+std::unique_ptr<TickObserver> make_tick_logger(LogFormat format, const std::string& path,
+                                               int every) {
+  if (format == LogFormat::kNpy) return std::make_unique<NpyTickLogger>(path, every);
+  return std::make_unique<CsvTickLogger>(path, every);
+}
 
 nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
   using nlohmann::json;
@@ -133,7 +177,9 @@ nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
                  {"u_min", info.u_min},
                  {"u_max", info.u_max},
                  {"rotor_thrust_max_N", info.rotor_thrust_max_N},
-                 {"csv", info.csv_path}};
+                 {"csv", info.csv_path},
+                 {"log", info.csv_path},
+                 {"log_format", to_string(info.log_format)}};
   return j;
 }
 

@@ -1,13 +1,16 @@
 /// @file
-/// Run output: the per-tick CSV log (written as the run goes) and the JSON summary.
+/// Run output: the per-tick log (CSV, or NumPy .npy; written as the run goes) and the JSON
+/// summary.
 #pragma once
 
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "sim/csv_writer.hpp"
+#include "sim/npy_writer.hpp"
 #include "sim/simulator.hpp"
 
 namespace smcmpc::sim {
@@ -16,6 +19,14 @@ namespace smcmpc::sim {
 /// commanded and achieved wrench, rotor speeds and thrusts, saturation bit masks, MPC update and
 /// QP iterations, the disturbance force and torque, and the status name.
 std::vector<std::string> csv_columns();
+
+/// Number of columns of a log row (csv_columns().size()).
+inline constexpr int kLogColumns = 51;
+/// Index of the first of the four integer columns (sat_low, sat_high, mpc_updated, qp_iter).
+inline constexpr int kLogFirstIntegerColumn = 40;
+/// One log row as numbers, in csv_columns() order; the last, status, as the numeric value of
+/// smcmpc::Status (0 = ok).
+void tick_values(const TickRecord& r, double (&out)[kLogColumns]);
 
 /// Writes one CSV row per tick. `every` > 1 keeps every n-th tick only.
 class CsvTickLogger final : public TickObserver {
@@ -29,6 +40,27 @@ class CsvTickLogger final : public TickObserver {
   CsvWriter csv_;
   int every_;
 };
+
+/// Writes one .npy record per tick (NpyWriter): the CSV's columns under the same names, every
+/// one a float64 (status as its code), so `numpy.load(path)` gives a structured array.
+class NpyTickLogger final : public TickObserver {
+ public:
+  explicit NpyTickLogger(const std::string& path, int every = 1);
+  void on_tick(const TickRecord& r) override;
+  void on_finish() override;
+  long rows() const noexcept { return npy_.rows(); }
+
+ private:
+  NpyWriter npy_;
+  int every_;
+};
+
+enum class LogFormat { kCsv, kNpy };
+const char* to_string(LogFormat f) noexcept;  ///< "csv" / "npy" (also the file extension)
+bool parse_log_format(const std::string& s, LogFormat& out) noexcept;
+/// The logger for `format` writing to `path` (throws std::runtime_error naming the path).
+std::unique_ptr<TickObserver> make_tick_logger(LogFormat format, const std::string& path,
+                                               int every = 1);
 
 /// What the summary says about the run besides the result.
 struct RunInfo {
@@ -45,7 +77,8 @@ struct RunInfo {
   std::string paper_table;
   double u_min = -0.2, u_max = 0.2;  ///< MPC box, Eq. (62) (for the plots' constraint lines)
   double rotor_thrust_max_N = 0;     ///< b w_max^2 = m g / 2 (ERRATA E8)
-  std::string csv_path;
+  std::string csv_path;              ///< the tick log (.csv or .npy)
+  LogFormat log_format = LogFormat::kCsv;
 };
 
 /// {"case", "preset", "iae": {x, y, z, phi, theta, psi}, "rotor_saturation_fraction",

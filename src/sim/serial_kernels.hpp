@@ -111,27 +111,34 @@ inline sunrealtype min(N_Vector x) {
   for (sunindextype i = 1, n = size(x); i < n; ++i) m = xd[i] < m ? xd[i] : m;
   return m;
 }
-/// z = sum_k c[k] X[k] (CVODE's prediction and interpolation). z may be any of the X[k].
+/// z = sum_k c[k] X[k] (CVODE's prediction and interpolation, ARKODE's stage sums). z may be
+/// any of the X[k]. One pass, element by element (every input is read before z(i) is written),
+/// the terms summed in the order k = 0, 1, ... as the library does; the 12-entry case with a
+/// compile-time trip count.
 inline int linear_combination(int nv, sunrealtype* c, N_Vector* X, N_Vector z) {
   if (nv < 1) return -1;
-  sunrealtype* zd = data(z);
-  const sunindextype n = size(z);
-  bool z_is_later_input = false;
-  for (int k = 1; k < nv; ++k) z_is_later_input = z_is_later_input || X[k] == z;
-  if (z_is_later_input) {  // element by element: every input read before z(i) is written
-    for (sunindextype i = 0; i < n; ++i) {
+  constexpr int kMaxLocal = 16;
+  if (nv > kMaxLocal) {
+    sunrealtype* zd = data(z);
+    for (sunindextype i = 0, n = size(z); i < n; ++i) {
       sunrealtype s = c[0] * data(X[0])[i];
       for (int k = 1; k < nv; ++k) s += c[k] * data(X[k])[i];
       zd[i] = s;
     }
     return 0;
   }
-  const sunrealtype* x0 = data(X[0]);  // X[0] may be z: it is read before it is overwritten
-  each(n, [&](sunindextype i) { zd[i] = c[0] * x0[i]; });
-  for (int k = 1; k < nv; ++k) {
-    const sunrealtype* xk = data(X[k]);
-    const sunrealtype ck = c[k];
-    each(n, [&](sunindextype i) { zd[i] += ck * xk[i]; });
+  const sunrealtype* x[kMaxLocal];
+  for (int k = 0; k < nv; ++k) x[k] = data(X[k]);
+  sunrealtype* zd = data(z);
+  const auto row = [&](sunindextype i) {
+    sunrealtype s = c[0] * x[0][i];
+    for (int k = 1; k < nv; ++k) s += c[k] * x[k][i];
+    zd[i] = s;
+  };
+  if (size(z) == kPlantSize) {
+    for (sunindextype i = 0; i < kPlantSize; ++i) row(i);
+  } else {
+    for (sunindextype i = 0, n = size(z); i < n; ++i) row(i);
   }
   return 0;
 }

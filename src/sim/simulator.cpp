@@ -24,6 +24,15 @@ StateD paper_initial_state() {
   return x;
 }
 
+bool restarts_at_input_jumps(const SimSettings& s) noexcept {
+  // BDF's error test cannot step across the jump of the ZOH input at tight tolerances (at
+  // rtol <= 1e-8 it fails at the first ticks, h -> 1e-10). ARKODE's ERK would start the step
+  // after a jump from the derivative stored at its end (FSAL), which belongs to the old input;
+  // its restart keeps the step size, so it costs one right-hand side.
+  return s.restart_on_input_jumps || s.integrator.kind == IntegratorKind::kCvodeBdf ||
+         s.integrator.kind == IntegratorKind::kArkodeErk;
+}
+
 ConfigIssues SimSettings::check(const std::string& prefix) const {
   ConfigIssues out = integrator.check(prefix + ".integrator");
   // No default length: a trajectory does not carry one (the paper's 60 s / 80 s, ERRATA E6, are
@@ -105,10 +114,7 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
   const long ticks = static_cast<long>(std::floor(duration_s * rate_hz + 1e-6));
   const bool continuous = settings.inner_mode == InnerMode::kContinuous;
   const bool profile = settings.profile;
-  // BDF's error test cannot step across the jump of the ZOH input at tight tolerances (at
-  // rtol <= 1e-8 it fails at the first ticks, h -> 1e-10): BDF always restarts at input jumps.
-  const bool restart_at_input_jumps =
-      settings.restart_on_input_jumps || settings.integrator.kind == IntegratorKind::kCvodeBdf;
+  const bool restart_at_input_jumps = restarts_at_input_jumps(settings);
   constexpr double kTimeEps = 1e-9;  // [s] a discontinuity this close to a tick is on it
 
   // Every time where the right-hand side may jump, inside (0, duration].

@@ -42,7 +42,8 @@ struct SimSettings {
   /// a smaller global error than an order-1 restart every millisecond (see docs/sim.md).
   /// Trajectory breakpoints and disturbance discontinuities always restart, and so does every
   /// input jump with IntegratorKind::kCvodeBdf (its error test fails at the jump at tight
-  /// tolerances: at rtol <= 1e-8 the step shrinks to ~1e-10 s and the run fails).
+  /// tolerances: at rtol <= 1e-8 the step shrinks to ~1e-10 s and the run fails) and with
+  /// IntegratorKind::kArkodeErk (see restarts_at_input_jumps()).
   bool restart_on_input_jumps = false;
   double divergence_limit_m = 1e3;  ///< |position| beyond this ends the run as failed
   /// Checked once per tick: when it reads true the run stops before the next tick, reports
@@ -51,6 +52,10 @@ struct SimSettings {
   const std::atomic<bool>* stop_request = nullptr;
   ConfigIssues check(const std::string& prefix = "sim") const;
 };
+
+/// Whether simulate() restarts the integrator at every jump of the controller output with these
+/// settings: restart_on_input_jumps, or an integrator that needs it (CVODE BDF, ARKODE ERK).
+bool restarts_at_input_jumps(const SimSettings& s) noexcept;
 
 /// Everything known at one inner tick, after the controller ran (what the CSV log holds).
 struct TickRecord {

@@ -5,9 +5,14 @@
 ///  - `realtype` is gone in 7.x: use `sunrealtype` (present since 6.0).
 ///  - The CVDls* / CVSpils* names are removed in 7.x: we only use the unified CVodeSetLinearSolver
 ///    (6.x and 7.x) and never the old names.
-///  - CVodeSetErrHandlerFn is removed in 7.x; errors go through SUNContext_PushErrHandler.
+///  - CVodeSetErrHandlerFn and ERKStepSetErrHandlerFn are removed in 7.x; errors go through
+///    SUNContext_PushErrHandler.
+///  - ARKODE: only ERKStep functions present in both 6.x and 7.x are used (ERKStepCreate,
+///    ERKStepReset, ERKStepSetTableName, ERKStepEvolve, ERKStepGet*); 7.1 deprecates them in
+///    favour of the ARKode* names but keeps them.
 #pragma once
 
+#include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
 #include <sundials/sundials_config.h>
 #include <sundials/sundials_context.h>
@@ -61,6 +66,18 @@ inline void err_handler_v6(int error_code, const char* module, const char* funct
 }
 #endif
 }  // namespace detail
+
+/// Routes ARKODE ERKStep's error messages to `holder->sink` (as set_error_sink for CVODE).
+inline int set_erk_error_sink(SUNContext ctx, void* arkode_mem, detail::SinkHolder* holder) {
+#if SUNDIALS_VERSION_MAJOR >= 7
+  (void)arkode_mem;
+  SUNContext_ClearErrHandlers(ctx);
+  return SUNContext_PushErrHandler(ctx, detail::err_handler_v7, holder);
+#else
+  (void)ctx;
+  return ERKStepSetErrHandlerFn(arkode_mem, detail::err_handler_v6, holder);
+#endif
+}
 
 /// Routes CVODE's error messages to `holder->sink` (holder must outlive the CVODE memory).
 /// Returns 0 on success.

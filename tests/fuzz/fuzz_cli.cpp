@@ -47,6 +47,9 @@ extern "C" int LLVMFuzzerTestOneInput(const unsigned char* data, std::size_t siz
   const double ratio = cfg.inner_rate_hz / cfg.outer_rate_hz;
   FUZZ_CHECK(ratio >= 1.0 && std::abs(ratio - std::round(ratio)) <= 1e-9);
   FUZZ_CHECK(o.log_every >= 1);
+  FUZZ_CHECK(o.log_format == LogFormat::kCsv || o.log_format == LogFormat::kNpy);
+  IntegratorKind kind{};
+  FUZZ_CHECK(parse_integrator_kind(to_string(o.settings.integrator.kind), kind));  // a known one
   FUZZ_CHECK(o.settings.inner_mode == o.setup.inner_mode);
   try {
     const ControllerD ctrl(cfg);  // what simulate() builds first
