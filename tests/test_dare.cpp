@@ -370,9 +370,9 @@ TEST(DareStatus, ResidualIsHeldToItsTolerance) {
 
 TEST(DareStatus, ClassificationWorkIsBoundedByTheSettings) {
   // The paper's A with Q = 0: P = 0 "converges" at once, A - BK = A is not stable, and the
-  // classification must run: stabilisability (a dozen doublings; with a cap of 3 it is not shown
-  // and the answer is kNotStabilizable), then detectability, whose doubling neither converges
-  // nor overflows (unit-circle modes): it runs to its cap.
+  // classification must run: stabilisability (a dozen doublings; with a cap of 3 it is not
+  // decided: kDareNotConverged), then detectability, whose doubling grows without converging
+  // (unit-circle modes): it runs to its cap, or to an overflow (kNotDetectable) after 188.
   const Mat4<double> A = paper_A(0.01);
   const auto B = paper_B(0.0981);
   const Mat2<double> R = Mat2<double>::Identity();
@@ -381,6 +381,7 @@ TEST(DareStatus, ClassificationWorkIsBoundedByTheSettings) {
     s.classify_max_iter = cap;
     const auto r = solve_dare<double, 4, 2>(A, B, Mat4<double>::Zero(), R, s);
     EXPECT_NE(r.status, Status::kOk);
+    if (cap < 100) EXPECT_EQ(r.status, Status::kDareNotConverged) << "undecided within the cap";
     EXPECT_LE(r.iterations, s.max_iter);
     EXPECT_LE(r.classify_iterations, 2 * cap) << "cap " << cap;
     if (cap < 100) EXPECT_GE(r.classify_iterations, cap) << "a doubling runs to its cap";
@@ -398,6 +399,28 @@ TEST(DareStatus, ClassificationWorkIsBoundedByTheSettings) {
   const auto rn = solve_dare<double, 4, 2>(A, B, 100.0 * Mat4<double>::Identity(), R, none);
   EXPECT_NE(rn.status, Status::kOk);
   EXPECT_LE(rn.classify_iterations, 2 * none.classify_max_iter);
+}
+
+TEST(DareSettingsCheck, NamesEveryInvalidField) {
+  EXPECT_TRUE(DareSettings{}.check().empty());
+  DareSettings s;
+  s.max_iter = 0;
+  s.tol = std::nan("");
+  s.residual_tol = -1e-3;
+  s.classify_max_iter = -1;
+  s.max_squarings = -5;
+  const ConfigIssues issues = s.check("mpc_options.dare");
+  ASSERT_EQ(issues.size(), 5u);
+  const char* fields[] = {"max_iter", "tol", "residual_tol", "classify_max_iter", "max_squarings"};
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(issues[i].field, std::string("mpc_options.dare.") + fields[i]);
+    EXPECT_FALSE(issues[i].reason.empty());
+  }
+  s = DareSettings{};
+  s.classify_max_iter = 0;  // allowed: a failure is then kDareNotConverged, not classified
+  s.max_squarings = 0;
+  s.residual_tol = 0.0;
+  EXPECT_TRUE(s.check().empty());
 }
 
 TEST(DareNoMalloc, SolveDoesNotAllocate) {

@@ -15,9 +15,12 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <string>
 #include <type_traits>
 
+#include "smcmpc/config_error.hpp"
 #include "smcmpc/detail/ldl.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/types.hpp"
@@ -36,12 +39,30 @@ struct DareSettings {
   /// eps of S (1.2e-4 for float); a converged P above it gives kDareNotConverged.
   double residual_tol = 1e-10;
   /// Cap on the doublings of each classification (DareResult::classify_iterations <= 2x this). A
-  /// system not shown stabilisable (detectable) within it is reported kNotStabilizable
-  /// (kNotDetectable): at 200 that misjudges only modes within about 1e-58 of the unit circle.
+  /// classification not decided within it (neither converged nor diverged) gives
+  /// kDareNotConverged, not kNotStabilizable / kNotDetectable.
   int classify_max_iter = 200;
-  /// Cap on the squarings of one certificate rho(M) < 1 (shown by ||M^(2^k)||_inf < 1/2 for some k
-  /// <= max_squarings); not shown within the cap counts as not stable.
+  /// Cap on the squarings of one certificate rho(M) < 1 (shown by ||M^(2^k)||_inf < 1/2 for some
+  /// k <= max_squarings); not shown within the cap is not a certificate (nor a proof of
+  /// instability: a classification then ends undecided).
   int max_squarings = 64;
+
+  /// Every invalid field, named `<prefix>.<field>` (construction time; empty when valid).
+  ConfigIssues check(const std::string& prefix = "dare") const {
+    ConfigIssues out;
+    if (max_iter < 1) out.push_back({prefix + ".max_iter", double(max_iter), "must be >= 1"});
+    if (!(tol >= 0.0)) out.push_back({prefix + ".tol", tol, "must be >= 0"});
+    if (!(residual_tol >= 0.0)) {
+      out.push_back({prefix + ".residual_tol", residual_tol, "must be >= 0"});
+    }
+    if (classify_max_iter < 0) {
+      out.push_back({prefix + ".classify_max_iter", double(classify_max_iter), "must be >= 0"});
+    }
+    if (max_squarings < 0) {
+      out.push_back({prefix + ".max_squarings", double(max_squarings), "must be >= 0"});
+    }
+    return out;
+  }
 };
 
 template <typename S, int nx, int nu>
@@ -142,28 +163,36 @@ int psd_rank(Eigen::Matrix<double, n, n> M, double tol, bool& psd) noexcept {
   return n;
 }
 
-/// Spectral radius < 1, certified by repeated squaring (at most max_squarings squarings).
+/// Answer of a bounded test: shown, shown not, or not decided within its cap.
+enum class Verdict : std::int8_t { kNo, kYes, kUndecided };
+
+/// Spectral radius < 1 by repeated squaring: kYes when ||M^(2^k)||_inf < 1/2 for some
+/// k <= max_squarings; kNo when |trace(M^(2^k))| >= nx (the trace is the sum of the eigenvalues'
+/// powers, so rho(M) >= 1: this catches modes on the unit circle, whose powers grow only
+/// polynomially) or the norm passes 1e100 or overflows; kUndecided at the cap.
 template <int nx>
-bool schur_stable(Eigen::Matrix<double, nx, nx> M, int max_squarings) noexcept {
+Verdict schur_verdict(Eigen::Matrix<double, nx, nx> M, int max_squarings) noexcept {
   for (int k = 0;; ++k) {                                        // M = M0^(2^k)
     const double nrm = M.cwiseAbs().rowwise().sum().maxCoeff();  // infinity norm
-    if (!std::isfinite(nrm) || nrm > 1e100) return false;
-    if (nrm < 0.5) return true;
-    if (k >= max_squarings) return false;
+    if (!std::isfinite(nrm) || nrm > 1e100) return Verdict::kNo;
+    if (nrm < 0.5) return Verdict::kYes;
+    if (std::abs(M.trace()) >= double(nx)) return Verdict::kNo;
+    if (k >= max_squarings) return Verdict::kUndecided;
     const Eigen::Matrix<double, nx, nx> M2 = M * M;
     M = M2;
   }
 }
 
-/// Rank test by doubling (in double): true when X = A'X(I + G X)^-1 A + H, with G, H >= 0 and
+/// Rank test by doubling (in double): kYes when X = A'X(I + G X)^-1 A + H, with G, H >= 0 and
 /// H > 0, has a stabilising solution, i.e. (I + G X)^-1 A is Schur stable. With G = BB' and H = I
 /// this is exactly "(A, B) stabilisable"; with A', G = Q, H = I it is "(A, Q^1/2) detectable".
-/// Bounded: at most max_iter doublings (added to `count`); divergence stops at the first non-finite
-/// value. Not converged within max_iter counts as no stabilising solution.
+/// Bounded: at most max_iter doublings (added to `count`). kNo when the doubling diverges (a
+/// non-finite value) or converges to an X whose closed loop is shown unstable; kUndecided when
+/// max_iter (or the certificate's max_squarings) runs out first.
 template <int nx>
-bool doubling_stabilising(const Eigen::Matrix<double, nx, nx>& A,
-                          const Eigen::Matrix<double, nx, nx>& G, int max_iter, int max_squarings,
-                          int& count) noexcept {
+Verdict doubling_stabilising(const Eigen::Matrix<double, nx, nx>& A,
+                             const Eigen::Matrix<double, nx, nx>& G, int max_iter,
+                             int max_squarings, int& count) noexcept {
   using M = Eigen::Matrix<double, nx, nx>;
   const M I = M::Identity();
   M Ak = A, Gk = G, Hk = I, W, T, dH;
@@ -175,7 +204,7 @@ bool doubling_stabilising(const Eigen::Matrix<double, nx, nx>& A,
     W += I;
     Y.template leftCols<nx>() = Ak;
     Y.template rightCols<nx>() = Gk;
-    if (!lu_solve_in_place<double, nx, 2 * nx>(W, Y)) return false;
+    if (!lu_solve_in_place<double, nx, 2 * nx>(W, Y)) return Verdict::kNo;
     T.noalias() = Hk * Y.template leftCols<nx>();
     dH.noalias() = Ak.transpose() * T;
     T.noalias() = Ak * Y.template rightCols<nx>();
@@ -183,28 +212,30 @@ bool doubling_stabilising(const Eigen::Matrix<double, nx, nx>& A,
     T.noalias() = Ak * Y.template leftCols<nx>();
     Ak = T;
     Hk += dH;
-    if (!Hk.allFinite() || !Gk.allFinite() || !Ak.allFinite()) return false;
-    converged = dH.norm() <= 1e-13 * Hk.norm();
+    if (!Hk.allFinite() || !Gk.allFinite() || !Ak.allFinite()) return Verdict::kNo;
+    const double dn = dH.norm(), hn = Hk.norm();
+    if (!std::isfinite(hn)) return Verdict::kNo;  // diverging (the norm overflows first)
+    converged = dn <= 1e-13 * hn;
   }
-  if (!converged) return false;
+  if (!converged) return Verdict::kUndecided;
   W.noalias() = G * Hk;
   W += I;
   M Acl = A;
-  if (!lu_solve_in_place<double, nx, nx>(W, Acl)) return false;
-  return schur_stable<nx>(Acl, max_squarings);
+  if (!lu_solve_in_place<double, nx, nx>(W, Acl)) return Verdict::kNo;
+  return schur_verdict<nx>(Acl, max_squarings);
 }
 
 template <int nx, int nu>
-bool stabilisable(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nu>& B,
-                  const DareSettings& settings, int& count) noexcept {
+Verdict stabilisable(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nu>& B,
+                     const DareSettings& settings, int& count) noexcept {
   const double s = std::max(1.0, B.cwiseAbs().maxCoeff());
   const Eigen::Matrix<double, nx, nx> G = (B / s) * (B / s).transpose();
   return doubling_stabilising<nx>(A, G, settings.classify_max_iter, settings.max_squarings, count);
 }
 
 template <int nx>
-bool detectable(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nx>& Q,
-                const DareSettings& settings, int& count) noexcept {
+Verdict detectable(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nx>& Q,
+                   const DareSettings& settings, int& count) noexcept {
   const double s = std::max(1.0, Q.cwiseAbs().maxCoeff());
   return doubling_stabilising<nx>(A.transpose(), Q / s, settings.classify_max_iter,
                                   settings.max_squarings, count);
@@ -266,16 +297,19 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
     return res;
   }
   // Quick exit for B = 0 (zero thrust): stabilisable only when A itself is stable.
-  if (Bd.cwiseAbs().maxCoeff() == 0.0 && !detail::schur_stable<nx>(Ad, settings.max_squarings)) {
+  if (Bd.cwiseAbs().maxCoeff() == 0.0 &&
+      detail::schur_verdict<nx>(Ad, settings.max_squarings) == detail::Verdict::kNo) {
     res.P = Q;
     res.status = Status::kNotStabilizable;
     return res;
   }
+  // Why the iteration or the certificate failed; undecided within the caps: kDareNotConverged.
   auto classify = [&]() {
-    if (!detail::stabilisable<nx, nu>(Ad, Bd, settings, res.classify_iterations)) {
-      return Status::kNotStabilizable;
-    }
-    if (!detail::detectable<nx>(Ad, Qd, settings, res.classify_iterations)) {
+    using detail::Verdict;
+    const Verdict st = detail::stabilisable<nx, nu>(Ad, Bd, settings, res.classify_iterations);
+    if (st == Verdict::kNo) return Status::kNotStabilizable;
+    if (st == Verdict::kUndecided) return Status::kDareNotConverged;
+    if (detail::detectable<nx>(Ad, Qd, settings, res.classify_iterations) == Verdict::kNo) {
       return Status::kNotDetectable;
     }
     return Status::kDareNotConverged;
@@ -346,14 +380,17 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
   res.relative_residual = pn > S(0) ? S(Res.norm() / pn) : S(Res.norm());
   // Certificate: the closed loop must be Schur stable, else P is not the stabilising solution.
   const MatXd Acl = val(MatX(A - B * res.K));
-  if (!detail::schur_stable<nx>(Acl, settings.max_squarings)) {
+  if (detail::schur_verdict<nx>(Acl, settings.max_squarings) != detail::Verdict::kYes) {
     res.status = classify();
     return res;
   }
   // Detectability of (A, Q^1/2): automatic when Q > 0.
-  if (!q_pd && !detail::detectable<nx>(Ad, Qd, settings, res.classify_iterations)) {
-    res.status = Status::kNotDetectable;
-    return res;
+  if (!q_pd) {
+    const detail::Verdict d = detail::detectable<nx>(Ad, Qd, settings, res.classify_iterations);
+    if (d != detail::Verdict::kYes) {
+      res.status = d == detail::Verdict::kNo ? Status::kNotDetectable : Status::kDareNotConverged;
+      return res;
+    }
   }
   // The residual of Eq. (60) is held to its tolerance: a P that stopped changing (a loose `tol`, or
   // rounding on an ill-conditioned system) but does not solve the equation is no solution. A
