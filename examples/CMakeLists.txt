@@ -3,6 +3,25 @@ add_executable(smcmpc-params 01_params.cpp)
 target_link_libraries(smcmpc-params PRIVATE smcmpc::smcmpc)
 smcmpc_internal_target(smcmpc-params)
 
+# Your own 1 kHz loop with estimator-style inputs and no harness (docs/embedding.md), built twice
+# from one source: default flags, and without exceptions and RTTI. Both run as tests: each exits
+# non-zero when its tracking error leaves the bound written in 03_embed.cpp.
+add_executable(smcmpc-embed 03_embed.cpp)
+add_executable(smcmpc-embed-noexcept 03_embed.cpp)
+target_compile_options(smcmpc-embed-noexcept PRIVATE -fno-exceptions -fno-rtti)
+foreach(tgt smcmpc-embed smcmpc-embed-noexcept)
+  target_link_libraries(${tgt} PRIVATE smcmpc::smcmpc)
+  smcmpc_internal_target(${tgt})
+  # The instantiated controller at the library's optimisation (-O1 in the test preset).
+  target_compile_options(${tgt} PRIVATE ${SMCMPC_LIB_OPT_FLAGS})
+endforeach()
+if(SMCMPC_BUILD_TESTS)
+  enable_testing()  # this folder is added before the top level enables testing
+  add_test(NAME example.embed COMMAND smcmpc-embed)
+  add_test(NAME example.embed_noexcept COMMAND smcmpc-embed-noexcept)
+  set_tests_properties(example.embed example.embed_noexcept PROPERTIES LABELS "unit")
+endif()
+
 # The plots use Debian's python3 + matplotlib (not a pyenv/venv interpreter earlier on PATH).
 find_program(SMCMPC_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT SMCMPC_PYTHON3)
