@@ -55,6 +55,16 @@ if(SMCMPC_BUILD_TESTS)
                            PROPERTIES LABELS "unit")
     endif()
   endforeach()
+
+  # The library without exceptions and RTTI (issue 13): the same headers compiled with
+  # -fno-exceptions -fno-rtti, the config-error handler in place of ConfigError. Not linked to
+  # smcmpc_instances, whose code is compiled with exceptions.
+  add_executable(test_no_exceptions no_exceptions/test_no_exceptions.cpp)
+  target_link_libraries(test_no_exceptions PRIVATE smcmpc::smcmpc GTest::gtest GTest::gtest_main)
+  target_compile_options(test_no_exceptions PRIVATE -fno-exceptions -fno-rtti)
+  smcmpc_internal_target(test_no_exceptions)
+  gtest_discover_tests(test_no_exceptions DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS "unit")
 endif()
 
 if(SMCMPC_BUILD_BENCHMARKS)

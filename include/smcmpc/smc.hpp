@@ -106,33 +106,7 @@ class Smc {
   /// throws unless options.allow_unstable_sampling is set; either way stability() holds the
   /// numbers.
   Smc(const QuadParams<Scalar>& quad, const SmcGains<Scalar>& gains,
-      const SmcOptions<Scalar>& options = SmcOptions<Scalar>::paper())
-      : quad_(quad), gains_(gains), options_(options) {
-    throw_if_invalid(check(quad, gains, options));
-    stability_ = analyze_sampled_stability(gains, options);
-    message_ = describe(stability_);
-    k_ << gains.k_phi(), gains.k_theta(), gains.k_psi(), gains.k_z();  // Eqs. (25), (33), E5
-    lambda_ << gains.lambda_phi, gains.lambda_theta, gains.lambda_psi, gains.lambda_z;
-    for (int i = 0; i < 4; ++i) {
-      // The capped slope, rebuilt in Scalar so AutoDiff derivatives with respect to the gains
-      // flow through the uncapped axes.
-      mu_(i) = stability_.axes[i].mu_used < stability_.axes[i].mu_requested
-                   ? Scalar(stability_.axes[i].mu_used)
-                   : gains.mu;
-      slope_limit_(i) = Scalar(stability_.axes[i].slope_limit);
-      // Strictly inside the layer the ramp is below the sign function (concavity); the margin
-      // keeps the boundary itself on the exact min() path.
-      layer_half_width_[i] = stability_.axes[i].slope_limit > 0.0
-                                 ? stability_.axes[i].layer_half_width * (1.0 - 1e-9)
-                                 : 0.0;
-    }
-    I1_ = (quad.Iyy_kgm2 - quad.Izz_kgm2) / quad.Ixx_kgm2;  // Eq. (21)
-    I2_ = (quad.Izz_kgm2 - quad.Ixx_kgm2) / quad.Iyy_kgm2;  // Eq. (30)
-    I3_ = (quad.Ixx_kgm2 - quad.Iyy_kgm2) / quad.Izz_kgm2;  // Eq. (31)
-    max_thrust_N_ = value_of(options.max_thrust_N) > 0.0
-                        ? options.max_thrust_N
-                        : Scalar(4) * quad.b_Ns2 * quad.omega_sq_max();  // ERRATA E8: 2 m g
-  }
+      const SmcOptions<Scalar>& options = SmcOptions<Scalar>::paper());
 
   /// Every problem the constructor would report, without constructing (and without throwing):
   /// the fields of quad, gains and options, the band sizing's lambda T < band_product, and the
@@ -141,34 +115,7 @@ class Smc {
   /// are `<prefix>quad.*`, `<prefix>smc.*`, `<prefix>smc_options.*`. Allocates.
   static ConfigIssues check(const QuadParams<Scalar>& quad, const SmcGains<Scalar>& gains,
                             const SmcOptions<Scalar>& options = SmcOptions<Scalar>::paper(),
-                            const std::string& prefix = "") {
-    ConfigIssues issues = quad.check(prefix + "quad");
-    ConfigIssues g = gains.check(prefix + "smc");
-    ConfigIssues o = options.check(prefix + "smc_options");
-    issues.insert(issues.end(), g.begin(), g.end());
-    issues.insert(issues.end(), o.begin(), o.end());
-    if (!issues.empty()) return issues;
-    if (options.size_band_from_period) {
-      const double T = value_of(options.period_s), rho = value_of(options.band_product);
-      const double lam[4] = {value_of(gains.lambda_phi), value_of(gains.lambda_theta),
-                             value_of(gains.lambda_psi), value_of(gains.lambda_z)};
-      static const char* const fields[4] = {"lambda_phi", "lambda_theta", "lambda_psi", "lambda_z"};
-      for (int i = 0; i < 4; ++i) {
-        if (!(lam[i] * T < rho)) {
-          issues.push_back({prefix + "smc." + fields[i], lam[i],
-                            "must be < smc_options.band_product / smc_options.period_s = " +
-                                detail::fmt(rho / T) + " to size the band from the period"});
-        }
-      }
-      if (!issues.empty()) return issues;
-    }
-    const SmcStability st = analyze_sampled_stability(gains, options);
-    if (st.sampled && !st.stable && !options.allow_unstable_sampling) {
-      issues.push_back({prefix + "smc_options.period_s", st.period_s,
-                        describe(st) + " (set smc_options.allow_unstable_sampling to build it)"});
-    }
-    return issues;
-  }
+                            const std::string& prefix = "");
 
   /// One evaluation of Eqs. (20)-(35). No allocation, no throw, bounded work.
   /// On NaN/Inf in `x` or `ref` (or an overflowing result) it writes the hover wrench
@@ -277,6 +224,76 @@ class Smc {
   double layer_half_width_[4] = {0, 0, 0, 0};  ///< |s| below which the ramp applies (kSlopeLimit)
 };
 
+// Construction-time members, defined outside the class (not implicitly inline): with
+// SMCMPC_EXTERN_TEMPLATES a file that links smcmpc::instances does not instantiate them at all,
+// even for inlining.
+
+template <typename Scalar>
+Smc<Scalar>::Smc(const QuadParams<Scalar>& quad, const SmcGains<Scalar>& gains,
+                 const SmcOptions<Scalar>& options)
+    : quad_(quad), gains_(gains), options_(options) {
+  throw_if_invalid(check(quad, gains, options));
+  stability_ = analyze_sampled_stability(gains, options);
+  message_ = describe(stability_);
+  k_ << gains.k_phi(), gains.k_theta(), gains.k_psi(), gains.k_z();  // Eqs. (25), (33), E5
+  lambda_ << gains.lambda_phi, gains.lambda_theta, gains.lambda_psi, gains.lambda_z;
+  for (int i = 0; i < 4; ++i) {
+    // The capped slope, rebuilt in Scalar so AutoDiff derivatives with respect to the gains
+    // flow through the uncapped axes.
+    mu_(i) = stability_.axes[i].mu_used < stability_.axes[i].mu_requested
+                 ? Scalar(stability_.axes[i].mu_used)
+                 : gains.mu;
+    slope_limit_(i) = Scalar(stability_.axes[i].slope_limit);
+    // Strictly inside the layer the ramp is below the sign function (concavity); the margin
+    // keeps the boundary itself on the exact min() path.
+    layer_half_width_[i] = stability_.axes[i].slope_limit > 0.0
+                               ? stability_.axes[i].layer_half_width * (1.0 - 1e-9)
+                               : 0.0;
+  }
+  I1_ = (quad.Iyy_kgm2 - quad.Izz_kgm2) / quad.Ixx_kgm2;  // Eq. (21)
+  I2_ = (quad.Izz_kgm2 - quad.Ixx_kgm2) / quad.Iyy_kgm2;  // Eq. (30)
+  I3_ = (quad.Ixx_kgm2 - quad.Iyy_kgm2) / quad.Izz_kgm2;  // Eq. (31)
+  max_thrust_N_ = value_of(options.max_thrust_N) > 0.0
+                      ? options.max_thrust_N
+                      : Scalar(4) * quad.b_Ns2 * quad.omega_sq_max();  // ERRATA E8: 2 m g
+}
+
+template <typename Scalar>
+ConfigIssues Smc<Scalar>::check(const QuadParams<Scalar>& quad, const SmcGains<Scalar>& gains,
+                                const SmcOptions<Scalar>& options, const std::string& prefix) {
+  ConfigIssues issues = quad.check(prefix + "quad");
+  ConfigIssues g = gains.check(prefix + "smc");
+  ConfigIssues o = options.check(prefix + "smc_options");
+  issues.insert(issues.end(), g.begin(), g.end());
+  issues.insert(issues.end(), o.begin(), o.end());
+  if (!issues.empty()) return issues;
+  if (options.size_band_from_period) {
+    const double T = value_of(options.period_s), rho = value_of(options.band_product);
+    const double lam[4] = {value_of(gains.lambda_phi), value_of(gains.lambda_theta),
+                           value_of(gains.lambda_psi), value_of(gains.lambda_z)};
+    static const char* const fields[4] = {"lambda_phi", "lambda_theta", "lambda_psi", "lambda_z"};
+    for (int i = 0; i < 4; ++i) {
+      if (!(lam[i] * T < rho)) {
+        issues.push_back({prefix + "smc." + fields[i], lam[i],
+                          "must be < smc_options.band_product / smc_options.period_s = " +
+                              detail::fmt(rho / T) + " to size the band from the period"});
+      }
+    }
+    if (!issues.empty()) return issues;
+  }
+  const SmcStability st = analyze_sampled_stability(gains, options);
+  if (st.sampled && !st.stable && !options.allow_unstable_sampling) {
+    issues.push_back({prefix + "smc_options.period_s", st.period_s,
+                      describe(st) + " (set smc_options.allow_unstable_sampling to build it)"});
+  }
+  return issues;
+}
+
 using SmcD = Smc<double>;
+
+#ifdef SMCMPC_EXTERN_TEMPLATES  // compiled once in smcmpc::instances (src/instances.cpp)
+extern template class Smc<double>;
+extern template class Smc<float>;
+#endif
 
 }  // namespace smcmpc
