@@ -73,7 +73,7 @@ awk '{
   else if (name ~ /smcmpc::/) who = "smcmpc, the rest (models, solvers, step functions)"
   else if (name ~ /Eigen::/) who = "Eigen kernels"
   else if (name ~ /^(bsp::|g_vectors|Reset_Handler|Default_Handler|_sbrk|getentropy|operator new|operator delete|std::__throw_)/ || name ~ /g_storage/) who = "bsp.cpp and the program"
-  else who = "C/C++ runtime (newlib, libstdc++, libgcc)"
+  else who = "C/C++ runtime and std:: code (newlib, libgcc, libstdc++, std::string/vector instances)"
   if (type ~ /[bBdD]/) ram[who] += size; else flash[who] += size
 } END {
   print "size.elf: sized symbols by owner (flash | RAM, bytes):"
