@@ -174,6 +174,44 @@ TEST(SimIntegrator, ArkodeErkTighterToleranceConverges) {
   EXPECT_LE(err_tight, err_default);
 }
 
+TEST(SimIntegrator, ArkodeErkNeedsItsRestartAtEveryInputJump) {
+  // Why simulate() restarts ERK at every tick (restarts_at_input_jumps()): Bogacki-Shampine is
+  // FSAL, so without a restart the first stage of the step after a tick is the derivative at
+  // the end of the last step, computed with the old rotor speeds. With the restart ERK matches
+  // RK4 at 0.1 ms; stopping at the ticks without it, it does not: at this tolerance its error
+  // test cannot pass the stale stage and it gives up within the first ticks (ARK_ERR_FAILURE),
+  // or, if it got through, it would be far off.
+  const StateD ref = fly(IntegratorKind::kRk4, 1500);
+  const auto q = QuadParams<double>::paper();
+  double err[2] = {0, 0};
+  bool failed[2] = {false, false};
+  for (int restart = 0; restart < 2; ++restart) {
+    ZohPlant plant(q);
+    IntegratorSettings s;
+    s.kind = IntegratorKind::kArkodeErk;
+    s.rtol = 1e-10;
+    s.atol = 1e-12;
+    auto integ = make_integrator(s, plant);
+    StateD x = start_state();
+    try {
+      for (long k = 0; k < 1500; ++k) {
+        plant.omega = wobble(q, k);
+        if (restart == 1 || k == 0) integ->reset(k / 1000.0, x, 1e-3);
+        integ->advance_to((k + 1) / 1000.0, x);
+      }
+    } catch (const IntegratorError& e) {
+      failed[restart] = true;
+      if (restart == 1) ADD_FAILURE() << e.what();
+    }
+    err[restart] = (x - ref).cwiseAbs().maxCoeff();
+  }
+  const double scale = ref.cwiseAbs().maxCoeff();
+  EXPECT_FALSE(failed[1]);
+  EXPECT_LT(err[1], 1e-7 * scale) << "with restarts";
+  EXPECT_TRUE(failed[0] || err[0] > 10 * err[1])
+      << "without restarts: " << err[0] << ", with: " << err[1];
+}
+
 TEST(SimIntegrator, ArkodeErkEveryTableRuns) {
   // Each table erk_methods() offers is accepted by ARKODE and integrates the ZOH wobble.
   const StateD ref = fly(IntegratorKind::kRk4, 200);
