@@ -28,7 +28,8 @@
 ///   Eq. (15) tau_psi = d_f (w1^2 + w2^2 - w3^2 - w4^2), positive yaw = counter-clockwise from
 ///   above, and Omega = w4 + w3 - w2 - w1 of Eq. (10) is the rotors' net speed about +z_B (its
 ///   gyroscopic torque -omega_B x (J_r Omega z_B) gives the signs of Eqs. (10)-(11)).
-///   PX4's quad-X numbers the same rotors 3, 2, 1, 4 (its motor 1 is front-right).
+///   With x_B forward, PX4's quad-X (motor 1 front-right and 2 rear-left counter-clockwise, 3
+///   front-left and 4 rear-right clockwise) calls rotors 1, 2, 3, 4 its motors 3, 4, 1, 2.
 #pragma once
 
 #include <Eigen/Core>
