@@ -1,5 +1,7 @@
 /// @file
-/// Umbrella header: the whole smcmpc library (no SUNDIALS, no I/O).
+/// Umbrella header: the whole smcmpc public API (no SUNDIALS; the only I/O is the default
+/// config-error handler's message on stderr). Each header below also compiles on its own; the
+/// detail/ headers come with the headers that use them.
 #pragma once
 
 #include "smcmpc/angles.hpp"
@@ -13,7 +15,9 @@
 #include "smcmpc/dynamics.hpp"
 #include "smcmpc/mixer.hpp"
 #include "smcmpc/mpc.hpp"
+#include "smcmpc/mpc_model.hpp"
 #include "smcmpc/params.hpp"
+#include "smcmpc/reference.hpp"
 #include "smcmpc/smc.hpp"
 #include "smcmpc/smc_options.hpp"
 #include "smcmpc/smc_sampled.hpp"
