@@ -104,10 +104,8 @@ struct MpcOptions {
     if (qp_max_iter < 0) {
       out.push_back({prefix + ".qp_max_iter", double(qp_max_iter), "must be >= 0"});
     }
-    if (dare.max_iter < 1) {
-      out.push_back({prefix + ".dare.max_iter", double(dare.max_iter), "must be >= 1"});
-    }
-    if (!(dare.tol >= 0.0)) out.push_back({prefix + ".dare.tol", dare.tol, "must be >= 0"});
+    ConfigIssues d = dare.check(prefix + ".dare");  // every DareSettings field
+    out.insert(out.end(), d.begin(), d.end());
     return out;
   }
 };

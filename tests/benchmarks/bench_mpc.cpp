@@ -7,9 +7,10 @@
 //                        outer MPC step every 10th)
 //   BM_InnerOnly         SMC + mixer only (Controller::inner)
 //   BM_WorstCase         every Controller::step of both paper cases, each timed on its own,
-//                        beside a 20 x 20 LLT timed the same way after every tick: maximum and
-//                        mean QP iterations, mean / median / 99.9th percentile / maximum step
-//                        time, as ratios to the LLT's median (counters; one pass per iteration)
+//                        beside a 20 x 20 LLT timed the same way after every tick, 5 passes:
+//                        maximum and mean QP iterations, mean / median / 99.9th percentile /
+//                        maximum over all samples, and the slowest tick (the fastest of its 5
+//                        passes, preemptions filtered out), as ratios to the LLT's median
 //
 // Inputs are recorded closed-loop flights (the digital controller flying the paper's cases from
 // the paper's initial state, ERRATA E14, RK4 plant with 4 sub-steps per 1 ms tick), replayed in
@@ -193,6 +194,7 @@ BENCHMARK(BM_InnerOnly);
 
 void BM_WorstCase(benchmark::State& state) {
   using Clock = std::chrono::steady_clock;
+  constexpr int kPasses = 5;  // each tick is timed this often, from the same controller state
   const std::vector<Flight>& flights = paper_flights();
   const HelixTrajectory<double> helix;
   const WaypointTrajectory<double> wp;
@@ -202,33 +204,50 @@ void BM_WorstCase(benchmark::State& state) {
   Eigen::LLT<Eigen::Matrix<double, 20, 20>> llt;
   std::size_t n = 0;
   for (const Flight& f : flights) n += f.x.size();
-  std::vector<double> step_ns, llt_ns;
-  step_ns.reserve(n * std::size_t(state.max_iterations));
-  llt_ns.reserve(n * std::size_t(state.max_iterations));
+  // Every sample, and per tick the fastest of the passes: the replay is deterministic (same
+  // states, same warm starts), so the per-tick minimum is the controller's own cost with the
+  // machine's preemptions (a few ms on a loaded machine) filtered out.
+  std::vector<double> step_ns, llt_ns, tick_min_ns(n, 1e300);
+  step_ns.reserve(n * kPasses);
+  llt_ns.reserve(n * kPasses);
   long outer = 0, iter_sum = 0;
   int iter_max = 0;
+  double worst_min_ns = 0, worst_tick = 0;  // worst_tick: case * 1e6 + tick
   ControllerOutput<double> out;
   for (auto _ : state) {
-    for (int c = 0; c < 2; ++c) {
-      const Flight& f = flights[std::size_t(c)];
-      ctrl.reset();
-      for (std::size_t i = 0; i < f.x.size(); ++i) {
-        const auto t0 = Clock::now();
-        const Status s = ctrl.step(f.t[i], f.x[i], *trajs[c], out);
-        const auto t1 = Clock::now();
-        benchmark::DoNotOptimize(s);
-        benchmark::DoNotOptimize(out.omega_rad_s.data());
-        llt.compute(H);  // the baseline, timed the same way right after
-        benchmark::DoNotOptimize(llt.matrixLLT().data());
-        benchmark::ClobberMemory();
-        const auto t2 = Clock::now();
-        step_ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
-        llt_ns.push_back(std::chrono::duration<double, std::nano>(t2 - t1).count());
-        if (out.outer_updated) {
-          ++outer;
-          iter_sum += out.qp_iterations;
-          iter_max = std::max(iter_max, out.qp_iterations);
+    for (int pass = 0; pass < kPasses; ++pass) {
+      std::size_t j = 0;
+      for (int c = 0; c < 2; ++c) {
+        const Flight& f = flights[std::size_t(c)];
+        ctrl.reset();
+        for (std::size_t i = 0; i < f.x.size(); ++i, ++j) {
+          const auto t0 = Clock::now();
+          const Status s = ctrl.step(f.t[i], f.x[i], *trajs[c], out);
+          const auto t1 = Clock::now();
+          benchmark::DoNotOptimize(s);
+          benchmark::DoNotOptimize(out.omega_rad_s.data());
+          llt.compute(H);  // the baseline, timed the same way right after
+          benchmark::DoNotOptimize(llt.matrixLLT().data());
+          benchmark::ClobberMemory();
+          const auto t2 = Clock::now();
+          const double ns = std::chrono::duration<double, std::nano>(t1 - t0).count();
+          step_ns.push_back(ns);
+          llt_ns.push_back(std::chrono::duration<double, std::nano>(t2 - t1).count());
+          tick_min_ns[j] = std::min(tick_min_ns[j], ns);
+          if (pass == 0 && out.outer_updated) {
+            ++outer;
+            iter_sum += out.qp_iterations;
+            iter_max = std::max(iter_max, out.qp_iterations);
+          }
         }
+      }
+    }
+  }
+  for (std::size_t j = 0, c = 0; c < 2; ++c) {
+    for (std::size_t i = 0; i < flights[c].x.size(); ++i, ++j) {
+      if (tick_min_ns[j] > worst_min_ns) {
+        worst_min_ns = tick_min_ns[j];
+        worst_tick = double(c) * 1e6 + double(i);
       }
     }
   }
@@ -236,17 +255,23 @@ void BM_WorstCase(benchmark::State& state) {
   for (const double v : step_ns) mean += v;
   mean /= double(step_ns.size());
   const double base = quantile(llt_ns, 0.5);
+  const double p999 = quantile(step_ns, 0.999);
+  const double max = *std::max_element(step_ns.begin(), step_ns.end());
   state.counters["qp_iter_max"] = iter_max;
   state.counters["qp_iter_mean"] = double(iter_sum) / double(std::max(1L, outer));
   state.counters["llt_median_ns"] = base;
   state.counters["step_mean_ns"] = mean;
   state.counters["step_median_ns"] = quantile(step_ns, 0.5);
-  state.counters["step_p999_ns"] = quantile(step_ns, 0.999);
-  state.counters["step_max_ns"] = *std::max_element(step_ns.begin(), step_ns.end());
+  state.counters["step_p999_ns"] = p999;
+  state.counters["step_max_ns"] = max;           // includes preemptions
+  state.counters["tick_max_ns"] = worst_min_ns;  // slowest tick, fastest of its passes
+  state.counters["tick_p999_ns"] = quantile(tick_min_ns, 0.999);
   state.counters["mean_per_llt"] = mean / base;
-  state.counters["p999_per_llt"] = quantile(step_ns, 0.999) / base;
-  state.counters["max_per_llt"] = *std::max_element(step_ns.begin(), step_ns.end()) / base;
-  state.counters["ticks"] = double(step_ns.size());
+  state.counters["p999_per_llt"] = p999 / base;
+  state.counters["max_per_llt"] = max / base;
+  state.counters["tick_max_per_llt"] = worst_min_ns / base;
+  state.counters["ticks"] = double(n);
+  state.counters["tick_max_at"] = worst_tick;  // case (0: I, 1: II) * 1e6 + tick
 }
 BENCHMARK(BM_WorstCase)->Iterations(1)->Unit(benchmark::kMillisecond);
 
