@@ -624,7 +624,9 @@ TEST(BoxQpIterationCap, BoundsTheSumOverBothHalves) {
                   (U.array() <= p.u.array()).all());
       capped += r.status == Status::kQpMaxIterations ? 1 : 0;
       both_busy += rr.iterations > cap ? 1 : 0;
-      if (r.status == Status::kOk) EXPECT_MATRIX_NEAR(U, Uref, 1e-10);
+      if (r.status == Status::kOk) {
+        EXPECT_MATRIX_NEAR(U, Uref, 1e-10);
+      }
     }
   }
   EXPECT_GT(both_busy, 10);  // problems that need more than the cap do occur

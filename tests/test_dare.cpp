@@ -381,12 +381,18 @@ TEST(DareStatus, ClassificationWorkIsBoundedByTheSettings) {
     s.classify_max_iter = cap;
     const auto r = solve_dare<double, 4, 2>(A, B, Mat4<double>::Zero(), R, s);
     EXPECT_NE(r.status, Status::kOk);
-    if (cap < 100) EXPECT_EQ(r.status, Status::kDareNotConverged) << "undecided within the cap";
+    if (cap < 100) {
+      EXPECT_EQ(r.status, Status::kDareNotConverged) << "undecided within the cap";
+    }
     EXPECT_LE(r.iterations, s.max_iter);
     EXPECT_LE(r.classify_iterations, 2 * cap) << "cap " << cap;
-    if (cap < 100) EXPECT_GE(r.classify_iterations, cap) << "a doubling runs to its cap";
+    if (cap < 100) {
+      EXPECT_GE(r.classify_iterations, cap) << "a doubling runs to its cap";
+    }
     // With the default cap the detectability doubling overflows first (188 in all here).
-    if (cap == 200) EXPECT_EQ(r.status, Status::kNotDetectable);
+    if (cap == 200) {
+      EXPECT_EQ(r.status, Status::kNotDetectable);
+    }
   }
   // A good system never classifies.
   const auto ok = solve_dare<double, 4, 2>(A, B, 100.0 * Mat4<double>::Identity(), R);

@@ -69,9 +69,13 @@ TYPED_TEST(LdlKernels, FactorReproducesTheLeadingBlockAndLeavesTheRest) {
     // Outside the leading block nothing is read or written.
     for (int j = 0; j < m; ++j) {
       for (int i = 0; i < m; ++i) {
-        if (i >= k || j >= k) EXPECT_EQ(F(i, j), A(i, j)) << i << "," << j;
+        if (i >= k || j >= k) {
+          EXPECT_EQ(F(i, j), A(i, j)) << i << "," << j;
+        }
       }
-      if (j >= k) EXPECT_EQ(dinv(j), S(-7));
+      if (j >= k) {
+        EXPECT_EQ(dinv(j), S(-7));
+      }
     }
     // The upper triangle is never written either.
     for (int j = 1; j < k; ++j)
