@@ -783,6 +783,43 @@ TEST(SimRun, InlinedVectorKernelsAgreeWithTheLibrarys) {
   }
 }
 
+TEST(SimRun, ArkodeErkAtItsDefaultsMatchesATightCvodeRun) {
+  // The accuracy target on a shortened Case II (digital preset, the disturbance on from
+  // 1 s so that its onset is crossed): ERK at its default tolerances against CVODE at rtol 1e-10
+  // / atol 1e-12, every IAE within 0.1 % (here far inside: 1e-5) and the largest position
+  // difference over all ticks under 1e-6 m.
+  class Positions final : public TickObserver {
+   public:
+    void on_tick(const TickRecord& r) override { p.push_back(r.x.head<3>()); }
+    std::vector<Vec3<double>> p;
+  };
+  const FlightSetup setup = make_setup(Preset::kDigital);
+  const WaypointTrajectory<double> traj;
+  const PaperDisturbance<double> dist(1.0);
+  SimSettings s;
+  s.duration_s = 2.0;
+  s.integrator.rtol = 1e-10;
+  s.integrator.atol = 1e-12;
+  Positions tight_p, erk_p;
+  const RunResult tight = simulate(setup.cfg, traj, dist, s, &tight_p);
+  s.integrator = IntegratorSettings{};
+  s.integrator.kind = IntegratorKind::kArkodeErk;
+  const RunResult erk = simulate(setup.cfg, traj, dist, s, &erk_p);
+  ASSERT_TRUE(tight.ok && erk.ok) << tight.error << erk.error;
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(erk.iae[i], tight.iae[i], 1e-5 * tight.iae[i]) << i;
+  ASSERT_EQ(erk_p.p.size(), tight_p.p.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < erk_p.p.size(); ++k) {
+    worst = std::max(worst, (erk_p.p[k] - tight_p.p[k]).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-6);
+  // A restart at every tick (the onset at 1 s falls on one).
+  EXPECT_EQ(erk.stats.integrator.restarts, 2000);
+  // About one step a tick (CVODE takes about three here, and rejects about one).
+  EXPECT_LT(erk.stats.integrator.steps, 2 * 2000);
+  EXPECT_LT(erk.stats.integrator.error_test_failures, 2000 / 10);
+}
+
 TEST(SimRun, StopRequestEndsTheRunAtATickAndFinishesTheObserver) {
   // What smcmpc-fly's SIGINT handler does: the flag is read once per tick.
   class StopAfter final : public TickObserver {
