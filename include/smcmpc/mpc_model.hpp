@@ -72,10 +72,10 @@ struct MpcOptions {
   /// kScheduled: the model is rebuilt only when the clipped thrust differs from the model
   /// thrust by more than this fraction (0: on every change).
   Scalar reschedule_rel_tol = Scalar(0.01);
-  /// Cap on the box QP's subspace solves (BoxQp::Settings::max_iter); 0 selects the solver's
-  /// default (4 n + 20, n = 2 N). It applies to each solve of the QP: with the paper's diagonal
-  /// weights the QP splits into its u_x and its u_y half (H(even, odd) = 0), and then the cap
-  /// holds for each half, so one step may take up to twice this many.
+  /// Cap on the box QP's subspace solves per step (BoxQp::Settings::max_iter): it bounds
+  /// BoxQp::Result::iterations, summed over the u_x and u_y halves when the QP splits
+  /// (H(even, odd) = 0) and including the cold retry; each half takes at least one, so values
+  /// below 2 act as 2 when split. 0 selects the solver's default (4 n + 20, n = 2 N).
   int qp_max_iter = 0;
   /// Warm start the QP from the previous active set shifted by one step (the receding horizon's
   /// natural guess) instead of the unshifted previous set.
@@ -366,8 +366,11 @@ class MpcModel {
       HtQ.template block<kNz, kNx>(0, kNx * i).noalias() =
           H1.template block<kNx, kNz>(kNx * i, 0).transpose() * settings_.Q;
     }
-    HtQH1_.noalias() = HtQ * H1;  // H_1' Q_bar H_1
-    HtQF1_.noalias() = HtQ * F;   // H_1' Q_bar F
+    // Coefficient-based products (lazyProduct) here and in rebuild(): Eigen's GEMM kernels for
+    // these (20 x 40) * (40 x 20) sizes cost seconds of compile time in every user file, and
+    // these products run once per model (docs/build_cost.md).
+    HtQH1_.noalias() = HtQ.lazyProduct(H1);  // H_1' Q_bar H_1
+    HtQF1_.noalias() = HtQ.lazyProduct(F);   // H_1' Q_bar F
     // Block row 0 of H is zero (Xi starts at xi(k), ERRATA E11), so y_r(k) does not enter g.
     HtQ1r_ = HtQ.template rightCols<kNref - kNx>();
     Rbar_.setZero();
@@ -391,7 +394,7 @@ class MpcModel {
     PB.noalias() = dare.P * Bbar1_;
     Hessian Hn = Rbar_;
     Hn.noalias() += (c * c) * HtQH1_;
-    Hn.noalias() += (c * c) * (Bbar1_.transpose() * PB);
+    Hn.noalias() += (c * c) * Bbar1_.transpose().lazyProduct(PB);
     Hn *= Scalar(2);
     if (!detail::cholesky_succeeds(Hn)) return Status::kQpNotPositiveDefinite;
     Hqp_ = Hn;
