@@ -24,7 +24,9 @@ using smcmpc::AttitudeMode;
 using smcmpc::Controller;
 using smcmpc::ControllerConfig;
 using smcmpc::ControllerOutput;
+using smcmpc::MixerOutput;
 using smcmpc::QuadDynamics;
+using smcmpc::RotorLayout;
 using smcmpc::State;
 using smcmpc::Status;
 using smcmpc::ThrustModel;
@@ -320,6 +322,39 @@ TEST(ControllerWiring, ThrustFeedsBackOnlyWhenScheduled) {
   }
 }
 
+bool has_field(const smcmpc::ConfigIssues& issues, const std::string& field) {
+  for (const auto& i : issues)
+    if (i.field == field) return true;
+  return false;
+}
+
+TEST(ControllerWiring, RotorLayoutSelectsTheMixer) {
+  // The X frame's rotor speeds are the X mixer's image of the same SMC wrench, and differ from
+  // the + frame's: the controller mixes with the layout it is configured for.
+  auto cfg = ControllerConfig<double>::digital();
+  cfg.rotor_layout = RotorLayout::kX;
+  Controller<double> x_ctrl(cfg);
+  Controller<double> plus_ctrl(ControllerConfig<double>::digital());
+  EXPECT_EQ(x_ctrl.mixer().layout(), RotorLayout::kX);
+  EXPECT_EQ(plus_ctrl.mixer().layout(), RotorLayout::kPlus);
+  SetPoint<double> target(0.0, 0.0, 0.0);  // at the set point: near-hover thrust
+  State<double> x = at(0, 0, 0);
+  x(smcmpc::state_index::kPhi) = 0.002;  // a small roll error: a roll torque inside the limits
+  ControllerOutput<double> ox, op;
+  ASSERT_EQ(x_ctrl.step(0.0, x, target, ox), Status::kOk);
+  ASSERT_EQ(plus_ctrl.step(0.0, x, target, op), Status::kOk);
+  EXPECT_MATRIX_NEAR(ox.wrench_cmd, op.wrench_cmd, 0.0);
+  MixerOutput<double> mx;
+  ASSERT_EQ(smcmpc::Mixer<double>(cfg.quad, RotorLayout::kX).mix(ox.wrench_cmd, mx), Status::kOk);
+  EXPECT_MATRIX_NEAR(ox.omega_rad_s, mx.omega_rad_s, 0.0);
+  EXPECT_EQ(ox.saturated_low | ox.saturated_high, 0) << ox.omega_rad_s.transpose();
+  EXPECT_GT((ox.omega_rad_s - op.omega_rad_s).cwiseAbs().maxCoeff(), 1.0)
+      << ox.omega_rad_s.transpose() << " / " << op.omega_rad_s.transpose();
+  auto bad = ControllerConfig<double>::digital();
+  bad.rotor_layout = static_cast<RotorLayout>(7);
+  EXPECT_TRUE(has_field(Controller<double>::check(bad), "controller.rotor_layout"));
+}
+
 TEST(ControllerWiring, ReferenceRatesFromPlanAreNonzeroAndRampTheAngle) {
   auto cfg = ControllerConfig<double>::digital();
   cfg.reference_rates = smcmpc::ReferenceRates::kFromPlan;
@@ -399,12 +434,6 @@ TEST(ControllerBadInput, NanTrajectoryHoldsPositionAndReportsIt) {
 }
 
 // ---------------------------------------------------------------- configuration
-
-bool has_field(const smcmpc::ConfigIssues& issues, const std::string& field) {
-  for (const auto& i : issues)
-    if (i.field == field) return true;
-  return false;
-}
 
 std::string expect_throw_naming(const ControllerConfig<double>& cfg, const std::string& field) {
   try {

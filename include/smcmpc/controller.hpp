@@ -63,6 +63,9 @@ struct ControllerConfig {
   MpcSettings<Scalar> mpc = MpcSettings<Scalar>::paper();
   MpcOptions<Scalar> mpc_options{};  ///< thrust model (fixed m g by default, ERRATA E7), QP, DARE
   AttitudeMode attitude_mode = AttitudeMode::kExact;  ///< Eqs. (63)-(64) or ERRATA E10
+  /// The airframe's rotor layout for the mixer: the paper's + frame (Eq. (17)) or an X frame
+  /// (mixer.hpp and docs/plant.md give the numbering and spin directions of both).
+  RotorLayout rotor_layout = RotorLayout::kPlus;
   ReferenceRates reference_rates = ReferenceRates::kZero;
   Scalar inner_rate_hz = Scalar(1000);  ///< SMC + mixer rate [Hz] (step() call rate)
   Scalar outer_rate_hz = Scalar(100);   ///< MPC rate [Hz]; inner / outer must be an integer
@@ -110,6 +113,9 @@ struct ControllerConfig {
     detail::check_positive(out, prefix + ".outer_rate_hz", outer_rate_hz);
     if (attitude_mode != AttitudeMode::kExact && attitude_mode != AttitudeMode::kPaperSignRule) {
       out.push_back({prefix + ".attitude_mode", double(attitude_mode), "unknown AttitudeMode"});
+    }
+    if (rotor_layout != RotorLayout::kPlus && rotor_layout != RotorLayout::kX) {
+      out.push_back({prefix + ".rotor_layout", double(rotor_layout), "unknown RotorLayout"});
     }
     if (reference_rates != ReferenceRates::kZero && reference_rates != ReferenceRates::kFromPlan) {
       out.push_back(
@@ -218,7 +224,7 @@ class Controller {
   explicit Controller(const ControllerConfig<Scalar>& config)
       : config_(validated(config)),
         smc_(config.quad, config.smc, config.smc_options),
-        mixer_(config.quad),
+        mixer_(config.quad, config.rotor_layout),
         mpc_(config.quad, config.mpc, config.mpc_options),
         ratio_(config.rate_ratio()) {
     reset();
