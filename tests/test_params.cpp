@@ -122,7 +122,7 @@ TYPED_TEST(ParamsTest, EveryMpcFieldIsChecked) {
   using S = TypeParam;
   using T = MpcSettings<S>;
   const std::vector<Case<T>> cases = {
-      {"mpc.horizon", [](T& p) { p.horizon = 0; }},
+      {"mpc.horizon", [](T& p) { p.horizon = -1; }},
       {"mpc.dt_s", [](T& p) { p.dt_s = S(0); }},
       {"mpc.dt_s", [](T& p) { p.dt_s = S(-0.01); }},
       {"mpc.Q", [](T& p) { p.Q(1, 1) = S(-1); }},      // not PSD

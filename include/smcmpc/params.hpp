@@ -114,7 +114,7 @@ struct SmcGains {
 /// The state is xi = [x, x_dot, y, y_dot] (Eq. (43)), the input u = [u_x, u_y].
 template <typename Scalar>
 struct MpcSettings {
-  int horizon;     ///< N, prediction = control horizon (Sec. III-B)
+  int horizon;     ///< N, prediction = control horizon (Sec. III-B); 0: the MPC's compiled N
   Scalar dt_s;     ///< Delta t [s], Eq. (44)
   Mat4<Scalar> Q;  ///< state weight, Eq. (57); Q >= 0
   Mat2<Scalar> R;  ///< input weight, Eq. (58); R > 0
@@ -134,7 +134,11 @@ struct MpcSettings {
   /// Every invalid field, named `<prefix>.<field>`. Empty when valid.
   ConfigIssues check(const std::string& prefix = "mpc") const {
     ConfigIssues out;
-    if (horizon < 1) out.push_back({prefix + ".horizon", double(horizon), "must be >= 1"});
+    if (horizon < 0) {
+      out.push_back(
+          {prefix + ".horizon", double(horizon),
+           "must be >= 0 (0: the MPC's compiled horizon N; any other value must equal N)"});
+    }
     detail::check_positive(out, prefix + ".dt_s", dt_s);
     detail::check_symmetric_definite(out, prefix + ".Q", Q, /*strict=*/false);
     detail::check_symmetric_definite(out, prefix + ".R", R, /*strict=*/true);
