@@ -30,10 +30,12 @@
 #include <string>
 
 #include "smcmpc/attitude_reference.hpp"
+#include "smcmpc/measurement_filter.hpp"
 #include "smcmpc/mixer.hpp"
 #include "smcmpc/mpc.hpp"
 #include "smcmpc/params.hpp"
 #include "smcmpc/reference.hpp"
+#include "smcmpc/sensor_noise.hpp"
 #include "smcmpc/smc.hpp"
 #include "smcmpc/state.hpp"
 #include "smcmpc/status.hpp"
@@ -54,6 +56,15 @@ constexpr const char* to_string(ReferenceRates r) noexcept {
   return r == ReferenceRates::kZero ? "zero" : "from_plan";
 }
 
+template <typename Scalar>
+struct ControllerConfig;
+/// The noise-aware design of ControllerConfig::digital(const SensorNoise&) (noise_design.hpp).
+template <typename Scalar>
+void apply_noise_design(ControllerConfig<Scalar>& c, const SensorNoise<Scalar>& noise);
+/// The envelope-aware design of ControllerConfig::agile() (envelope.hpp).
+template <typename Scalar>
+void apply_agile_design(ControllerConfig<Scalar>& c);
+
 /// Everything the controller needs. Start from paper() or digital() and change fields.
 template <typename Scalar>
 struct ControllerConfig {
@@ -72,6 +83,8 @@ struct ControllerConfig {
   /// The MPC's model step mpc.dt_s must equal the outer period 1 / outer_rate_hz unless this is
   /// set (a model step that differs from the hold time is a modelling choice, not a default).
   bool allow_mpc_dt_mismatch = false;
+  /// Low-pass filter of the measured state before the MPC and SMC (step() only; off by default).
+  MeasurementFilterOptions<Scalar> measurement_filter{};
 
   /// The paper: continuous-style SMC (Eq. (35) with mu = 10, no sampled-data sizing), the
   /// psi ~ 0 sign rule of Eqs. (63)-(64), zero roll/pitch reference rates.
@@ -88,6 +101,22 @@ struct ControllerConfig {
     ControllerConfig c;
     c.smc_options = SmcOptions<Scalar>::sampled(Scalar(1) / c.inner_rate_hz);
     c.attitude_mode = AttitudeMode::kExact;
+    return c;
+  }
+
+  /// digital() with its boundary layers and measurement filter sized for sensor noise of this
+  /// size (noise_design.hpp; the rule is derived in docs/smc.md). digital() itself is unchanged.
+  static ControllerConfig digital(const SensorNoise<Scalar>& noise) {
+    ControllerConfig c = digital();
+    apply_noise_design(c, noise);
+    return c;
+  }
+
+  /// digital() with envelope-aware MPC bounds from the airframe, the scheduled thrust model and
+  /// the desaturating mixer (envelope.hpp, docs/envelope.md).
+  static ControllerConfig agile() {
+    ControllerConfig c = digital();
+    apply_agile_design(c);
     return c;
   }
 
@@ -169,6 +198,12 @@ struct ControllerOutput {
   Status smc_status = Status::kOk;
   Status mixer_status = Status::kOk;
   Status status = Status::kOk;  ///< worst of mpc / smc / mixer this tick
+  /// The MPC's move of the latest outer step lies on its bound (the box of Eq. (62) or the
+  /// envelope bound of ControllerConfig::agile()); held between outer steps.
+  bool envelope_limited = false;
+  /// The mixer could not give the commanded wrench and gave part of it up on this tick (any
+  /// rotor clipped, or the desaturating mixer gave up yaw torque or more).
+  bool mixer_desaturated = false;
 };
 
 namespace detail {
@@ -226,7 +261,8 @@ class Controller {
         smc_(config.quad, config.smc, config.smc_options),
         mixer_(config.quad, config.rotor_layout),
         mpc_(config.quad, config.mpc, config.mpc_options),
-        ratio_(config.rate_ratio()) {
+        ratio_(config.rate_ratio()),
+        filter_(config.measurement_filter, Scalar(1) / config.inner_rate_hz) {
     reset();
   }
 
@@ -243,6 +279,7 @@ class Controller {
     add(config.smc_options.check(p + ".smc_options"));
     add(MpcType::Model::with_horizon(config.mpc).check(p + ".mpc"));  // horizon 0: N
     add(config.mpc_options.check(p + ".mpc_options"));
+    add(config.measurement_filter.check(p + ".measurement_filter"));
     if (!issues.empty()) return issues;
     // The members' own construction-time checks (the SMC's sampled-data check of ERRATA E9,
     // the MPC's horizon and DARE), renamed into the controller's namespace.
@@ -324,6 +361,7 @@ class Controller {
   void reset() noexcept {
     tick_ = 0;
     outer_pending_ = false;
+    filter_.reset();
     hold_ = OuterHold<Scalar>{};
     mpc_.reset();
     last_safe_ = ControllerOutput<Scalar>{};
@@ -371,12 +409,13 @@ class Controller {
       out.status = Status::kNonFiniteInput;
       return out.status;
     }
+    const State<Scalar>& xm = filter_.apply(x);  // measurement_filter (off: x itself)
     Status so = Status::kOk;
     if (due) {
-      so = outer_step(t_s, x, src);
+      so = outer_step(t_s, xm, src);
       outer_pending_ = false;
     }
-    const Status si = inner(t_s, x, src, out);
+    const Status si = inner(t_s, xm, src, out);
     out.outer_updated = due;
     out.qp_iterations = due ? hold_.qp_iterations : 0;
     out.outer_status = so;
@@ -470,6 +509,7 @@ class Controller {
     out.surface = so.surface;
     out.saturated_low = mo.saturated_low;
     out.saturated_high = mo.saturated_high;
+    out.mixer_desaturated = (mo.saturated_low | mo.saturated_high) != 0;
     out.outer_updated = false;
     out.qp_iterations = 0;
     out.outer_status = Status::kOk;
@@ -506,9 +546,17 @@ class Controller {
   bool outer_pending_ = false;
   OuterHold<Scalar> hold_{};
   ControllerOutput<Scalar> last_safe_{};
+  MeasurementFilter<Scalar> filter_;
 };
 
 using ControllerD = Controller<double, 10>;
+
+}  // namespace smcmpc
+
+#include "smcmpc/envelope.hpp"
+#include "smcmpc/noise_design.hpp"
+
+namespace smcmpc {
 
 #ifdef SMCMPC_EXTERN_TEMPLATES  // see mpc.hpp
 extern template class Controller<double, 10>;
