@@ -5,14 +5,11 @@
 find_package(SUNDIALS 6.0 REQUIRED CONFIG)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 
-set(SMCMPC_SIM_SOURCES
-  sim/integrator.cpp
-  sim/cvode_integrator.cpp
-  sim/arkode_integrator.cpp
-  sim/csv_writer.cpp
-  sim/npy_writer.cpp)
-# The multirate scheduler on top of the controller (include/smcmpc/controller.hpp).
-list(APPEND SMCMPC_SIM_SOURCES sim/simulator.cpp sim/cases.cpp sim/output.cpp)
+# Every src/sim/*.cpp but the command-line parsers (*_cli.cpp, below): the integrators, the
+# vehicle, the multirate scheduler on top of the controller (include/smcmpc/controller.hpp), the
+# run statistics, scenarios, sweeps and the output writers.
+file(GLOB SMCMPC_SIM_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp")
+list(FILTER SMCMPC_SIM_SOURCES EXCLUDE REGEX "_cli\\.cpp$")
 set(SMCMPC_SIM_HAS_SIMULATOR ON PARENT_SCOPE)
 set(SMCMPC_SIM_HAS_SIMULATOR ON)
 
@@ -34,10 +31,12 @@ smcmpc_internal_target(smcmpc_sim)
 # headers are compiled with whatever flags a user chooses.
 target_compile_options(smcmpc_sim PRIVATE -fno-math-errno ${SMCMPC_LIB_OPT_FLAGS})
 
-# smcmpc-fly's command-line parser (sim/fly_cli.hpp): a library of its own so that the binary,
-# its tests and the argument fuzzer (tests/fuzz/fuzz_cli.cpp) share it. CLI11 stays private.
+# The command-line parsers (sim/*_cli.hpp: smcmpc-fly's, smcmpc-sweep's): a library of their
+# own so that the binaries, their tests and the argument fuzzer (tests/fuzz/fuzz_cli.cpp) share
+# them. CLI11 stays private.
 find_package(CLI11 CONFIG REQUIRED)
-add_library(smcmpc_fly_cli STATIC sim/fly_cli.cpp)
+file(GLOB SMCMPC_CLI_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/sim/*_cli.cpp")
+add_library(smcmpc_fly_cli STATIC ${SMCMPC_CLI_SOURCES})
 add_library(smcmpc::fly_cli ALIAS smcmpc_fly_cli)
 target_link_libraries(smcmpc_fly_cli PUBLIC smcmpc::sim PRIVATE CLI11::CLI11)
 smcmpc_internal_target(smcmpc_fly_cli)
