@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <exception>
 #include <limits>
+#include <utility>
 #include <vector>
 
 namespace smcmpc::sim {
@@ -106,7 +107,24 @@ std::string fmt_time(double t) {
 RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
                    const DisturbanceProfile<double>& dist, const SimSettings& settings,
                    TickObserver* observer) {
-  throw_if_invalid(settings.check());
+  return simulate(cfg, VehicleParams::ideal(cfg.quad), traj, dist, settings, observer);
+}
+
+RunResult simulate(const ControllerConfigD& cfg, const VehicleParams& vehicle,
+                   const Trajectory<double>& traj, const DisturbanceProfile<double>& dist,
+                   const SimSettings& settings, TickObserver* observer) {
+  {
+    ConfigIssues issues = settings.check();
+    const ConfigIssues v = vehicle.check();
+    issues.insert(issues.end(), v.begin(), v.end());
+    // Interim (this commit): only the airframe of the true vehicle is flown so far.
+    if (!vehicle.adds_nothing()) {
+      issues.push_back({"plant", 0.0,
+                        "rotor lag, rotor limit, noise, delay and wind are not implemented yet "
+                        "(only plant.<airframe field>)"});
+    }
+    throw_if_invalid(std::move(issues));
+  }
   ControllerD ctrl(cfg);  // validates cfg (throws ConfigError naming the field)
   const double rate_hz = value_of(cfg.inner_rate_hz);
   const long ratio = std::lround(value_of(cfg.inner_rate_hz) / value_of(cfg.outer_rate_hz));
@@ -129,7 +147,7 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
   std::sort(jumps.begin(), jumps.end());
   std::size_t next_jump = 0;
 
-  PlantSystem plant(cfg.quad, dist);
+  PlantSystem plant(vehicle.quad, dist);
   if (continuous) {
     plant.ctrl = &ctrl;
     plant.traj = &traj;
@@ -141,7 +159,7 @@ RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
   TickRecord rec;
   StateD x = settings.x0;
   long qp_sum = 0;
-  const double b = value_of(cfg.quad.b_Ns2);
+  const double b = vehicle.quad.b_Ns2;  // the true rotors
   const Clock::time_point wall0 = Clock::now();
   Clock::time_point tp;
   res.ok = true;

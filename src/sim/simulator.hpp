@@ -14,6 +14,7 @@
 #include <string>
 
 #include "sim/integrator.hpp"
+#include "sim/vehicle.hpp"
 #include "smcmpc/controller.hpp"
 #include "smcmpc/disturbance.hpp"
 #include "smcmpc/trajectory.hpp"
@@ -121,5 +122,13 @@ struct RunResult {
 RunResult simulate(const ControllerConfigD& cfg, const Trajectory<double>& traj,
                    const DisturbanceProfile<double>& dist, const SimSettings& settings,
                    TickObserver* observer = nullptr);
+
+/// The same, flying the true vehicle `vehicle` (its own airframe, rotors, sensors and wind; see
+/// vehicle.hpp) instead of the controller's model. simulate(cfg, traj, ...) is
+/// simulate(cfg, VehicleParams::ideal(cfg.quad), traj, ...). Throws ConfigError naming the
+/// field (`plant.<field>`) for a bad vehicle.
+RunResult simulate(const ControllerConfigD& cfg, const VehicleParams& vehicle,
+                   const Trajectory<double>& traj, const DisturbanceProfile<double>& dist,
+                   const SimSettings& settings, TickObserver* observer = nullptr);
 
 }  // namespace smcmpc::sim
