@@ -1,9 +1,11 @@
 // Tests for include/smcmpc/trajectory.hpp: the Case I helix (Eqs. (67)-(69)) and the Case II
 // piecewise path (Eqs. (70)-(72)): values at the ends, derivatives against central differences
 // and AutoDiff, continuity and velocity jumps at the breakpoints, the 0.55 mm z jump at 40 s
-// (ERRATA E15), the one-sided breakpoint convention, and no allocation.
+// (ERRATA E15), the one-sided breakpoint convention, and no allocation; the Lissajous curve and
+// figure-eight (derivatives, the closed-form peak lateral acceleration against a dense scan).
 #include "smcmpc/trajectory.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -24,6 +26,12 @@ template class smcmpc::WaypointTrajectory<smcmpc::test::AD>;
 template struct smcmpc::HelixParams<float>;
 template struct smcmpc::HelixParams<double>;
 template struct smcmpc::HelixParams<smcmpc::test::AD>;
+template class smcmpc::LissajousTrajectory<float>;
+template class smcmpc::LissajousTrajectory<double>;
+template class smcmpc::LissajousTrajectory<smcmpc::test::AD>;
+template struct smcmpc::LissajousParams<float>;
+template struct smcmpc::LissajousParams<double>;
+template struct smcmpc::LissajousParams<smcmpc::test::AD>;
 
 namespace smcmpc {
 namespace {
@@ -324,6 +332,142 @@ TYPED_TEST(TrajectoryTest, EvaluateDoesNotAllocate) {
   S bp = S(0);
   EXPECT_NO_ALLOCATION(bp = b.breakpoint(2));
   EXPECT_EQ(value_of(bp), 30.0);
+}
+
+// ---- Lissajous / figure-eight ----
+
+LissajousParams<double> skewed_lissajous() {
+  LissajousParams<double> p;
+  p.center_m << 0.5, -1, 2;
+  p.amplitude_m << 2, 1.5, 0.3;
+  p.omega_rad_s << 0.7, 1.3, 0.4;
+  p.phase_rad << 0.1, -0.6, 2.0;
+  p.yaw_rad = 0.25;
+  return p;
+}
+
+TYPED_TEST(TrajectoryTest, LissajousMatchesItsFormula) {
+  using S = TypeParam;
+  const LissajousParams<double> pd = skewed_lissajous();
+  LissajousParams<S> ps;
+  for (int i = 0; i < 3; ++i) {
+    ps.center_m(i) = S(pd.center_m(i));
+    ps.amplitude_m(i) = S(pd.amplitude_m(i));
+    ps.omega_rad_s(i) = S(pd.omega_rad_s(i));
+    ps.phase_rad(i) = S(pd.phase_rad(i));
+  }
+  ps.yaw_rad = S(pd.yaw_rad);
+  const LissajousTrajectory<S> tr(ps);
+  EXPECT_EQ(tr.breakpoint_count(), 0);
+  for (const double t : {0.0, 1.7, 13.0, 42.5}) {
+    TrajectoryPoint<S> p;
+    tr.evaluate(S(t), p);
+    for (int i = 0; i < 3; ++i) {
+      const double arg = pd.omega_rad_s(i) * t + pd.phase_rad(i);
+      EXPECT_NEAR(value_of(p.pos_m(i)), pd.center_m(i) + pd.amplitude_m(i) * std::sin(arg),
+                  (tol<S>(1e-14, 1e-4)));
+      EXPECT_NEAR(value_of(p.vel_m_s(i)), pd.amplitude_m(i) * pd.omega_rad_s(i) * std::cos(arg),
+                  (tol<S>(1e-14, 1e-4)));
+    }
+    EXPECT_NEAR(value_of(p.yaw_rad), 0.25, (tol<S>(0.0, 1e-7)));
+    EXPECT_EQ(value_of(p.yaw_rate_rad_s), 0.0);
+  }
+}
+
+TEST(Trajectory, LissajousDerivativesMatchFiniteDifferencesAndAutoDiff) {
+  const LissajousTrajectory<double> tr(skewed_lissajous());
+  const LissajousTrajectory<double> eight(figure_eight(4.0, 2.0, 12.0));
+  const double h = 1e-4;
+  int checked = 0;
+  for (const Trajectory<double>* t8 : {static_cast<const Trajectory<double>*>(&tr),
+                                       static_cast<const Trajectory<double>*>(&eight)}) {
+    for (double t = -3.0; t < 40; t += 0.173) {
+      const Eigen::Matrix<double, 9, 1> p = sample(*t8, t), pp = sample(*t8, t + h),
+                                        pm = sample(*t8, t - h);
+      const Eigen::Matrix<double, 6, 1> fd = (pp.head<6>() - pm.head<6>()) / (2 * h);
+      EXPECT_MATRIX_NEAR(fd, p.tail<6>(), 1e-7) << "t = " << t;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 400);
+  using AD = test::AD;
+  LissajousParams<AD> pa;
+  const LissajousParams<double> pd = skewed_lissajous();
+  for (int i = 0; i < 3; ++i) {
+    pa.center_m(i) = AD(pd.center_m(i));
+    pa.amplitude_m(i) = AD(pd.amplitude_m(i));
+    pa.omega_rad_s(i) = AD(pd.omega_rad_s(i));
+    pa.phase_rad(i) = AD(pd.phase_rad(i));
+  }
+  const LissajousTrajectory<AD> ta(pa);
+  for (double t = 0.05; t < 30; t += 0.41) {
+    TrajectoryPoint<AD> p;
+    ta.evaluate(AD(t, Eigen::Vector2d(1, 0)), p);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(p.pos_m(k).derivatives()(0), p.vel_m_s(k).value(), 1e-13) << t << " " << k;
+      EXPECT_NEAR(p.vel_m_s(k).derivatives()(0), p.acc_m_s2(k).value(), 1e-13) << t;
+    }
+  }
+}
+
+TEST(Trajectory, FigureEightShapeAndPeakLateralAcceleration) {
+  // Shape: starts at the centre heading +x, crosses itself at the centre at T/2, returns at T.
+  const double T = 10.0;
+  const LissajousTrajectory<double> eight(figure_eight(4.0, 2.0, T, Eigen::Vector3d(1, 2, 1.5)));
+  EXPECT_MATRIX_NEAR(sample(eight, 0).head<3>(), Eigen::Vector3d(1, 2, 1.5), 1e-15);
+  EXPECT_MATRIX_NEAR(sample(eight, T / 2).head<3>(), Eigen::Vector3d(1, 2, 1.5), 1e-14);
+  EXPECT_MATRIX_NEAR(sample(eight, T).head<6>(), sample(eight, 0).head<6>(), 1e-13);
+  EXPECT_NEAR(sample(eight, T / 4)(0), 3.0, 1e-14);  // the far end of the long axis
+  EXPECT_NEAR(sample(eight, T / 8)(1), 3.0, 1e-14);  // the top of a lobe (y = c_y + width / 2)
+  EXPECT_LT(sample(eight, T / 2)(3), 0.0);           // through the crossing the other way
+  // The closed form against a dense scan of |a_xy| over a lap, for several aspect ratios (both
+  // branches of s*: a wide eight peaks inside a lobe, a long thin one at the ends).
+  for (const auto& [len, wid] :
+       {std::pair<double, double>{4, 2}, {4, 0.5}, {4, 0.1}, {1, 3}, {3, 0}}) {
+    const LissajousTrajectory<double> tr(figure_eight(len, wid, T));
+    double scan = 0;
+    for (int k = 0; k <= 20000; ++k) {
+      const Eigen::Matrix<double, 9, 1> v = sample(tr, T * k / 20000.0);
+      scan = std::max(scan, std::hypot(v(6), v(7)));
+    }
+    const double closed = figure_eight_peak_lateral_acc_m_s2(len, wid, T);
+    EXPECT_NEAR(closed, scan, 2e-6 * std::max(1.0, scan)) << len << " x " << wid;
+    EXPECT_GE(closed, scan - 1e-12);  // the scan never exceeds the maximum
+  }
+  // The inverse: the period that gives 0.6 g peaks at 0.6 g.
+  const double a06 = 0.6 * kGravity_m_s2;
+  const double T06 = figure_eight_period_for_peak_acc_s(4.0, 2.0, a06);
+  EXPECT_NEAR(figure_eight_peak_lateral_acc_m_s2(4.0, 2.0, T06), a06, 1e-12);
+  EXPECT_GT(T06, 2.0);
+  EXPECT_LT(T06, 6.0);
+}
+
+TEST(Trajectory, LissajousParamsAreValidated) {
+  LissajousParams<double> p;
+  p.amplitude_m(1) = -1;
+  p.omega_rad_s(2) = std::numeric_limits<double>::infinity();
+  p.yaw_rad = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(p.check("traj").size(), 3u);
+  try {
+    const LissajousTrajectory<double> tr(p);
+    FAIL() << "no ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("lissajous.amplitude_m[1] = -1: must be >= 0"), std::string::npos) << what;
+    EXPECT_NE(what.find("lissajous.omega_rad_s[2]"), std::string::npos) << what;
+    EXPECT_NE(what.find("lissajous.yaw_rad"), std::string::npos) << what;
+  }
+  EXPECT_TRUE(LissajousParams<double>{}.check().empty());
+}
+
+TEST(Trajectory, LissajousEvaluateDoesNotAllocateAndNanTimeGivesNan) {
+  const LissajousTrajectory<double> tr(figure_eight(4.0, 2.0, 12.0));
+  TrajectoryPoint<double> p;
+  EXPECT_NO_ALLOCATION(tr.evaluate(3.3, p));
+  EXPECT_TRUE(all_finite(p.acc_m_s2));
+  tr.evaluate(std::numeric_limits<double>::quiet_NaN(), p);
+  EXPECT_TRUE(std::isnan(p.pos_m(1)));
+  EXPECT_TRUE(std::isnan(p.yaw_rad));
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 /// @file
 /// Reference trajectories (paper Sec. IV): the Case I helix, Eqs. (67)-(69), and the Case II
-/// piecewise path, Eqs. (70)-(72), behind a small virtual interface so users can fly their own.
+/// piecewise path, Eqs. (70)-(72), behind a small virtual interface so users can fly their own;
+/// and a Lissajous curve (with its figure-eight special case, not in the paper: docs/scenarios.md
+/// derives its peak lateral acceleration).
 ///
 /// Breakpoint convention: a piecewise trajectory lists the times where its pieces meet
 /// (ascending). At a breakpoint t_k the value, velocity and acceleration come from the piece that
@@ -13,6 +15,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "smcmpc/params.hpp"
 #include "smcmpc/status.hpp"
@@ -227,6 +230,118 @@ class WaypointTrajectory final : public Trajectory<Scalar> {
   }
   /// Eqs. (70)-(72) end at 80 s (ERRATA E6) [s].
   Scalar duration_s() const noexcept { return Scalar(80); }
+};
+
+/// Parameters of a Lissajous curve (not in the paper): per axis i of (x, y, z),
+/// p_i(t) = center_i + amplitude_i sin(omega_i t + phase_i), yaw constant at yaw_rad.
+/// Yaw is held constant (it does not follow the velocity: a heading that turns through +-pi would
+/// need unwrapping and a state; the paper's flights hold yaw too).
+template <typename Scalar>
+struct LissajousParams {
+  Vec3<Scalar> center_m = Vec3<Scalar>(Scalar(0), Scalar(0), Scalar(1));       ///< c [m]
+  Vec3<Scalar> amplitude_m = Vec3<Scalar>(Scalar(1), Scalar(0.5), Scalar(0));  ///< A [m]
+  Vec3<Scalar> omega_rad_s = Vec3<Scalar>(Scalar(EIGEN_PI) / Scalar(10),
+                                          Scalar(EIGEN_PI) / Scalar(5), Scalar(0));  ///< [rad/s]
+  Vec3<Scalar> phase_rad = Vec3<Scalar>::Zero();                                     ///< [rad]
+  Scalar yaw_rad = Scalar(0);  ///< the constant yaw reference [rad]
+
+  /// Every invalid field, named `<prefix>.<field>[i]`. Empty when valid. Amplitudes and rates
+  /// must be >= 0 (a negative amplitude is a phase of pi: write it as one).
+  ConfigIssues check(const std::string& prefix = "lissajous") const {
+    ConfigIssues out;
+    for (int i = 0; i < 3; ++i) {
+      const std::string k = "[" + std::to_string(i) + "]";
+      detail::check_finite(out, prefix + ".center_m" + k, center_m(i));
+      detail::check_nonnegative(out, prefix + ".amplitude_m" + k, amplitude_m(i));
+      detail::check_nonnegative(out, prefix + ".omega_rad_s" + k, omega_rad_s(i));
+      detail::check_finite(out, prefix + ".phase_rad" + k, phase_rad(i));
+    }
+    detail::check_finite(out, prefix + ".yaw_rad", yaw_rad);
+    return out;
+  }
+};
+
+/// A figure-eight in the horizontal plane at height center_m.z(): x = c_x + (length/2) sin(w t),
+/// y = c_y + (width/2) sin(2 w t), w = 2 pi / period_s; one lap per period, starting at the
+/// centre. (A Lissajous curve with omega_y = 2 omega_x and zero phases.)
+template <typename Scalar>
+LissajousParams<Scalar> figure_eight(
+    const Scalar& length_m, const Scalar& width_m, const Scalar& period_s,
+    const Vec3<Scalar>& center_m = Vec3<Scalar>(Scalar(0), Scalar(0), Scalar(1))) {
+  LissajousParams<Scalar> p;
+  const Scalar w = Scalar(2) * Scalar(EIGEN_PI) / period_s;  // [rad/s]
+  p.center_m = center_m;
+  p.amplitude_m << length_m / Scalar(2), width_m / Scalar(2), Scalar(0);
+  p.omega_rad_s << w, Scalar(2) * w, Scalar(0);
+  p.phase_rad.setZero();
+  p.yaw_rad = Scalar(0);
+  return p;
+}
+
+/// Peak horizontal acceleration [m/s^2] of the figure-eight with amplitudes a_x = length/2,
+/// a_y = width/2 and lap period T (w = 2 pi / T): max over t of
+/// w^2 sqrt(a_x^2 sin^2(w t) + 16 a_y^2 sin^2(2 w t)). With s = sin^2(w t) the square is
+/// f(s) = a_x^2 s + 64 a_y^2 s (1 - s), maximal at s* = 1/2 + a_x^2 / (128 a_y^2) when s* < 1,
+/// else at s = 1 (docs/scenarios.md, "Figure-eight").
+template <typename Scalar>
+Scalar figure_eight_peak_lateral_acc_m_s2(const Scalar& length_m, const Scalar& width_m,
+                                          const Scalar& period_s) {
+  using std::sqrt;
+  const Scalar ax = length_m / Scalar(2), ay = width_m / Scalar(2);
+  const Scalar w = Scalar(2) * Scalar(EIGEN_PI) / period_s;
+  Scalar f = ax * ax;  // s = 1
+  if (value_of(ay) > 0.0) {
+    const Scalar s = Scalar(0.5) + ax * ax / (Scalar(128) * ay * ay);
+    if (value_of(s) < 1.0) f = ax * ax * s + Scalar(64) * ay * ay * s * (Scalar(1) - s);
+  }
+  return w * w * sqrt(f);
+}
+
+/// The lap period [s] at which the figure-eight of that size peaks at `peak_acc_m_s2` of
+/// horizontal acceleration (the inverse of figure_eight_peak_lateral_acc_m_s2: the peak scales
+/// with 1 / T^2). E.g. 0.6 g: figure_eight_period_for_peak_acc_s(L, W, 0.6 * kGravity_m_s2).
+template <typename Scalar>
+Scalar figure_eight_period_for_peak_acc_s(const Scalar& length_m, const Scalar& width_m,
+                                          const Scalar& peak_acc_m_s2) {
+  using std::sqrt;
+  const Scalar at_1s = figure_eight_peak_lateral_acc_m_s2(length_m, width_m, Scalar(1));
+  return sqrt(at_1s / peak_acc_m_s2);
+}
+
+/// A Lissajous curve (see LissajousParams): smooth, no breakpoints, analytic velocity and
+/// acceleration, constant yaw.
+template <typename Scalar>
+class LissajousTrajectory final : public Trajectory<Scalar> {
+ public:
+  /// Validates `p` (throws ConfigError naming the bad field).
+  explicit LissajousTrajectory(const LissajousParams<Scalar>& p) : p_(p) {
+    throw_if_invalid(p.check());
+  }
+
+  const LissajousParams<Scalar>& params() const noexcept { return p_; }
+
+  void evaluate(const Scalar& t_s, TrajectoryPoint<Scalar>& out) const noexcept override {
+    using std::cos;
+    using std::sin;
+    if (!is_finite(t_s)) {
+      detail::fill_nan(out);
+      return;
+    }
+    for (int i = 0; i < 3; ++i) {
+      const Scalar a = p_.amplitude_m(i), w = p_.omega_rad_s(i);
+      const Scalar arg = w * t_s + p_.phase_rad(i);
+      const Scalar s = sin(arg), c = cos(arg);
+      out.pos_m(i) = p_.center_m(i) + a * s;  // c + A sin(w t + phase) [m]
+      out.vel_m_s(i) = a * w * c;             // its time derivative [m/s]
+      out.acc_m_s2(i) = -a * w * w * s;       // [m/s^2]
+    }
+    out.yaw_rad = p_.yaw_rad;
+    out.yaw_rate_rad_s = Scalar(0);
+    out.yaw_acc_rad_s2 = Scalar(0);
+  }
+
+ private:
+  LissajousParams<Scalar> p_;
 };
 
 }  // namespace smcmpc
