@@ -53,6 +53,8 @@ const char* to_string(Preset p) noexcept {
       return "paper";
     case Preset::kPlainSampled:
       return "plain-sampled";
+    case Preset::kAgile:
+      return "agile";
   }
   return "unknown";
 }
@@ -63,8 +65,10 @@ bool parse_preset(const std::string& s, Preset& out) noexcept {
     out = Preset::kDigital;
   } else if (l == "paper") {
     out = Preset::kPaper;
-  } else if (l == "plain-sampled" || l == "plain") {
+  } else if (l == "plain-sampled" || l == "plain" || l == "paper-sampled") {
     out = Preset::kPlainSampled;
+  } else if (l == "agile") {
+    out = Preset::kAgile;
   } else {
     return false;
   }
@@ -96,6 +100,8 @@ FlightSetup make_setup(Preset p) {
       set_inner_mode(s, InnerMode::kSampled);
       return s;
     }
+    case Preset::kAgile:
+      return FlightSetup{ControllerConfigD::agile(), InnerMode::kSampled};
   }
   return FlightSetup{ControllerConfigD::digital(), InnerMode::kSampled};
 }

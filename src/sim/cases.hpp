@@ -29,8 +29,11 @@ enum class Preset {
   kDigital,       ///< sampled inner loop, SmcOptions::sampled(T), exact attitude inversion
   kPaper,         ///< continuous inner loop, the paper's arctan law and sign rule
   kPlainSampled,  ///< the paper's law (mu = 10) sampled at the inner rate: it chatters (E9)
+  kAgile,         ///< ControllerConfig::agile(): digital + the envelope-aware design, sampled
 };
+/// "digital", "paper", "plain-sampled", "agile".
 const char* to_string(Preset p) noexcept;
+/// Also accepts "paper-sampled" and "plain" for kPlainSampled; false if unknown.
 bool parse_preset(const std::string& s, Preset& out) noexcept;
 
 /// A controller configuration and an inner-loop mode.
