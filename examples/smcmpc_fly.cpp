@@ -4,6 +4,8 @@
 //
 //   smcmpc-fly --case helix                      # digital preset: sampled 1 kHz inner loop
 //   smcmpc-fly --case waypoints --preset paper   # continuous inner loop, the paper's sign rule
+//   smcmpc-fly --scenario examples/scenarios/mass_plus_20.json   # a scenario file
+//                                                # (docs/scenarios.md); flags override it
 //
 // Exit codes (sim/fly_cli.hpp): 0 ok, 1 the run failed (integrator error, divergence, a write
 // error), 2 bad flags or values, or an output folder that cannot be written, 130 interrupted
@@ -20,6 +22,7 @@
 #include "sim/cases.hpp"
 #include "sim/fly_cli.hpp"
 #include "sim/output.hpp"
+#include "sim/scenario.hpp"
 #include "sim/simulator.hpp"
 
 namespace {
@@ -79,13 +82,24 @@ int main(int argc, char** argv) {
   const PaperCaseInfo& info_case = paper_case(pc);
   const FlightSetup& setup = opt.setup;
   SimSettings& settings = opt.settings;
-  const std::unique_ptr<Trajectory<double>> traj = make_trajectory(pc);
-  std::unique_ptr<DisturbanceProfile<double>> dist;
-  if (opt.disturbance) {
-    dist = std::make_unique<PaperDisturbance<double>>();
+  // A scenario brings its own trajectory, disturbance and vehicle; --case flies the paper's,
+  // on the controller's own model.
+  const Scenario* scenario = opt.scenario.get();
+  const bool paper_column = scenario == nullptr || scenario->paper_case.has_value();
+  std::shared_ptr<const Trajectory<double>> traj;
+  std::shared_ptr<const DisturbanceProfile<double>> dist;
+  if (scenario != nullptr) {
+    traj = scenario->trajectory;
+    dist = scenario->disturbance;
   } else {
-    dist = std::make_unique<NoDisturbance<double>>();
+    traj = make_trajectory(pc);
+    if (opt.disturbance) {
+      dist = std::make_shared<PaperDisturbance<double>>();
+    } else {
+      dist = std::make_shared<NoDisturbance<double>>();
+    }
   }
+  const std::string run_name = opt.run_name();
   const std::string& out_dir = opt.out_dir;
 
   // Output files: a folder that cannot be written is a usage error (exit 2), found before flying.
@@ -94,10 +108,9 @@ int main(int argc, char** argv) {
   if (!out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(out_dir, ec);
-    csv_path = (std::filesystem::path(out_dir) /
-                (std::string(info_case.name) + "." + to_string(opt.log_format)))
-                   .string();
-    json_path = (std::filesystem::path(out_dir) / (std::string(info_case.name) + ".json")).string();
+    csv_path =
+        (std::filesystem::path(out_dir) / (run_name + "." + to_string(opt.log_format))).string();
+    json_path = (std::filesystem::path(out_dir) / (run_name + ".json")).string();
     try {
       csv = make_tick_logger(opt.log_format, csv_path, opt.log_every);
       std::FILE* probe = std::fopen(json_path.c_str(), "w");
@@ -108,8 +121,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  const std::string label =
-      std::string(info_case.name) + "/" + opt.preset_label() + "/" + to_string(setup.inner_mode);
+  const std::string label = run_name + "/" + opt.preset_label() + "/" + to_string(setup.inner_mode);
   Progress progress(csv.get(), label, settings.duration_s, setup.cfg.inner_rate_hz, !opt.quiet);
   // Ctrl-C ends the run at the next tick; the CSV is flushed and the JSON written as usual.
   struct sigaction sa {};
@@ -120,14 +132,18 @@ int main(int argc, char** argv) {
   settings.stop_request = &g_stop_request;
   RunResult res;
   try {
-    res = simulate(setup.cfg, *traj, *dist, settings, &progress);
+    if (scenario != nullptr) {
+      res = simulate(setup.cfg, scenario->vehicle, *traj, *dist, settings, &progress);
+    } else {
+      res = simulate(setup.cfg, *traj, *dist, settings, &progress);
+    }
   } catch (const std::exception& e) {  // configuration rejected late, or an output write error
     std::fprintf(stderr, "smcmpc-fly: run failed: %s\n", one_line(e.what()).c_str());
     return kFlyRunFailed;
   }
 
   RunInfo info;
-  info.case_name = info_case.name;
+  info.case_name = run_name;
   info.preset = opt.preset_label();
   info.inner_mode = setup.inner_mode;
   info.inner_rate_hz = setup.cfg.inner_rate_hz;
@@ -137,8 +153,10 @@ int main(int argc, char** argv) {
   info.Jr_kgm2 = setup.cfg.quad.Jr_kgm2;
   info.integrator = settings.integrator;
   info.restart_on_input_jumps = restarts_at_input_jumps(settings);
-  info.paper_iae = info_case.paper_iae;
-  info.paper_table = info_case.table;
+  if (paper_column) {
+    info.paper_iae = info_case.paper_iae;
+    info.paper_table = info_case.table;
+  }
   info.u_min = setup.cfg.mpc.u_min;
   info.u_max = setup.cfg.mpc.u_max;
   info.rotor_thrust_max_N = setup.cfg.quad.b_Ns2 * setup.cfg.quad.omega_sq_max();
@@ -146,7 +164,20 @@ int main(int argc, char** argv) {
   info.log_format = opt.log_format;
   if (!json_path.empty()) {
     try {
-      write_summary_json(json_path, info, res);
+      if (scenario != nullptr) {
+        // The summary names the scenario: its name, file and the document as flown.
+        nlohmann::json j = summary_json(info, res);
+        j["scenario"] = {{"name", scenario->name},
+                         {"file", opt.scenario_path},
+                         {"document", scenario->document}};
+        std::FILE* f = std::fopen(json_path.c_str(), "w");
+        const std::string text = j.dump(2) + "\n";
+        bool written = f != nullptr && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+        if (f != nullptr && std::fclose(f) != 0) written = false;
+        if (!written) throw std::runtime_error("cannot write " + json_path);
+      } else {
+        write_summary_json(json_path, info, res);
+      }
     } catch (const std::exception& e) {
       std::fprintf(stderr, "smcmpc-fly: %s\n", one_line(e.what()).c_str());
       return kFlyRunFailed;
@@ -154,8 +185,10 @@ int main(int argc, char** argv) {
   }
 
   const RunStats& s = res.stats;
-  std::printf("%s", iae_table(res.iae, info_case.paper_iae,
-                              std::string(info_case.title) + ", preset " + info.preset + " (" +
+  const std::string title =
+      scenario != nullptr ? "scenario " + run_name : std::string(info_case.title);
+  std::printf("%s", iae_table(res.iae, info.paper_iae,
+                              title + ", preset " + info.preset + " (" +
                                   to_string(setup.inner_mode) + " inner loop at " +
                                   std::to_string(static_cast<int>(setup.cfg.inner_rate_hz)) +
                                   " Hz), IAE over " + std::to_string(s.sim_time_s) + " s",

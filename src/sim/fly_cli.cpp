@@ -20,8 +20,13 @@ std::string one_line(std::string s) {
 }
 
 std::string FlyOptions::preset_label() const {
+  if (scenario) return scenario->preset;
   if (preset == Preset::kPaper && setup.inner_mode == InnerMode::kSampled) return "paper-sampled";
   return to_string(preset);
+}
+
+std::string FlyOptions::run_name() const {
+  return scenario ? scenario->name : std::string(sim::paper_case(paper_case).name);
 }
 
 namespace {
@@ -62,7 +67,7 @@ struct RawFlags {
               format = "csv";
   std::optional<double> inner_rate, outer_rate, duration, jr, rtol, atol, rk4_step;
   bool no_disturbance = false, quiet = false, restart_each = false, library_kernels = false;
-  std::string out_dir;
+  std::string out_dir, scenario;
   int log_every = 1, max_order = 0;
   long max_steps = 0;
 };
@@ -78,8 +83,18 @@ void add_flags(CLI::App& app, RawFlags& f) {
                  "SMC setting and the exact attitude inversion (ControllerConfig::digital()). "
                  "paper: continuous inner loop (SMC inside the integrator) with the paper's "
                  "arctan law and sign rule (ControllerConfig::paper()); ERRATA E9, E10")
-      ->check(CLI::IsMember({"digital", "paper"}))
+      ->check(CLI::IsMember({"digital", "paper", "agile"}))
       ->capture_default_str();
+  app.add_option("--scenario", f.scenario,
+                 "fly a scenario file (JSON, docs/scenarios.md) instead of a --case. Explicit "
+                 "flags override the file: --preset (controller.preset), --inner "
+                 "(sim.inner_mode), --inner-rate / --outer-rate (controller.inner_rate_hz / "
+                 "outer_rate_hz), --duration (sim.duration_s), --jr (the airframe's and the "
+                 "plant's Jr_kgm2), --no-disturbance (disturbance type none; the wind stays), "
+                 "--rtol, --atol, --integrator, --erk-method, --max-steps, --max-order, "
+                 "--rk4-step, --restart-at-input-jumps, --sundials-vector-kernels "
+                 "(sim.integrator / sim.restart_on_input_jumps). A bad file exits 2 with the "
+                 "JSON path. The output files are <name>.csv / <name>.json");
   app.add_option("--inner", f.inner_name,
                  "override the inner-loop mode: sampled (SMC once per tick, rotor speeds held) or "
                  "continuous (SMC evaluated in the right-hand side, MPC sampled). --preset paper "
@@ -197,15 +212,74 @@ void apply(const RawFlags& f, FlyOptions& o) {
   (void)probe;
 }
 
+/// --scenario: the file with the explicit flags applied as a merge patch of the document.
+void apply_scenario(const RawFlags& f, const CLI::App& app, FlyOptions& o) {
+  using nlohmann::json;
+  if (app.count("--case") > 0) {
+    throw std::invalid_argument("--case and --scenario: give one (the scenario has a trajectory)");
+  }
+  json patch = json::object();
+  auto given = [&app](const char* flag) { return app.count(flag) > 0; };
+  if (given("--preset")) patch["controller"]["preset"] = f.preset_name;
+  if (given("--inner")) patch["sim"]["inner_mode"] = f.inner_name;
+  if (f.inner_rate) patch["controller"]["inner_rate_hz"] = *f.inner_rate;
+  if (f.outer_rate) patch["controller"]["outer_rate_hz"] = *f.outer_rate;
+  if (f.duration) patch["sim"]["duration_s"] = *f.duration;
+  if (f.jr) {
+    patch["airframe"]["Jr_kgm2"] = *f.jr;
+    patch["plant"]["Jr_kgm2"] = *f.jr;
+  }
+  json& integ = patch["sim"]["integrator"];
+  integ = json::object();
+  if (f.rtol) integ["rtol"] = *f.rtol;
+  if (f.atol) integ["atol"] = *f.atol;
+  if (f.rk4_step) integ["rk4_step_s"] = *f.rk4_step;
+  if (given("--max-order")) integ["max_order"] = f.max_order;
+  if (f.library_kernels) integ["fast_vector_kernels"] = false;
+  if (f.max_steps > 0) integ["max_steps"] = f.max_steps;
+  if (!f.integrator_name.empty()) integ["kind"] = f.integrator_name;
+  if (!f.erk_method.empty()) integ["erk_method"] = f.erk_method;
+  if (integ.empty()) patch["sim"].erase("integrator");
+  if (patch["sim"].empty()) patch.erase("sim");
+  if (f.restart_each) patch["sim"]["restart_on_input_jumps"] = true;
+  if (f.no_disturbance) {
+    const json doc = read_scenario_json(f.scenario);
+    const auto d = doc.is_object() ? doc.find("disturbance") : doc.end();
+    if (doc.is_object() && d != doc.end() && d->is_object()) {
+      // Keep the wind; drop what only the other types have.
+      patch["disturbance"] = {
+          {"type", "none"}, {"onset_s", nullptr}, {"force_N", nullptr}, {"torque_Nm", nullptr}};
+    } else {
+      patch["disturbance"] = "none";
+    }
+  }
+  auto sc = std::make_shared<Scenario>(load_scenario(f.scenario, patch));
+  o.scenario_path = f.scenario;
+  o.paper_case = sc->paper_case.value_or(PaperCase::kHelix);
+  parse_preset(sc->preset, o.preset);
+  o.setup = FlightSetup{sc->cfg, sc->inner_mode};
+  o.settings = sc->settings;
+  o.settings.profile = true;
+  o.disturbance = dynamic_cast<const NoDisturbance<double>*>(sc->disturbance.get()) == nullptr;
+  o.scenario = std::move(sc);
+  o.quiet = f.quiet;
+  o.out_dir = f.out_dir;
+  o.log_every = f.log_every;
+  if (!parse_log_format(f.format, o.log_format)) {
+    throw std::invalid_argument("--format: unknown format " + f.format);
+  }
+}
+
 }  // namespace
 
 FlyParse parse_fly_args(int argc, const char* const* argv, FlyOptions& out) noexcept {
   try {
     CLI::App app{
-        "Fly one of the paper's two cases with the integrated SMC-MPC controller (inner SMC, "
-        "outer MPC) on a CVODE-integrated 12-state plant. Prints the IAE table beside the "
-        "paper's; with --out writes <case>.csv (one row per inner tick) and <case>.json "
-        "(summary). Exit codes: 0 ok, 1 the run failed, 2 bad flags or values or an output "
+        "Fly one of the paper's two cases (--case) or a scenario file (--scenario) with the "
+        "integrated SMC-MPC controller (inner SMC, outer MPC) on a CVODE-integrated 12-state "
+        "plant. Prints the IAE table (beside the paper's for its cases); with --out writes "
+        "<case>.csv (one row per inner tick) and <case>.json (summary). Exit codes: 0 ok, 1 the "
+        "run failed, 2 bad flags or values or an output "
         "folder that cannot be written, 130 interrupted (SIGINT; the log is flushed).",
         "smcmpc-fly"};
     RawFlags flags;
@@ -220,7 +294,15 @@ FlyParse parse_fly_args(int argc, const char* const* argv, FlyOptions& out) noex
       return usage(e.what());
     }
     FlyOptions parsed;
-    apply(flags, parsed);
+    if (!flags.scenario.empty()) {
+      try {
+        apply_scenario(flags, app, parsed);
+      } catch (const ScenarioError& e) {
+        return FlyParse{false, kFlyUsage, "smcmpc-fly: " + one_line(e.what())};
+      }
+    } else {
+      apply(flags, parsed);
+    }
     out = std::move(parsed);
     return FlyParse{true, kFlyOk, std::string()};
   } catch (const std::exception& e) {

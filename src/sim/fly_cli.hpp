@@ -5,10 +5,12 @@
 /// binary, the tests and the argument fuzzer (tests/fuzz/fuzz_cli.cpp) share one parser.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "sim/cases.hpp"
 #include "sim/output.hpp"
+#include "sim/scenario.hpp"
 #include "sim/simulator.hpp"
 
 namespace smcmpc::sim {
@@ -33,8 +35,15 @@ struct FlyOptions {
   int log_every = 1;        ///< the log keeps every n-th tick
   /// The tick log's format (--format): <case>.csv (default) or <case>.npy.
   LogFormat log_format = LogFormat::kCsv;
-  /// "digital", "paper", or "paper-sampled" (--preset paper --inner sampled: the plain
-  /// 1 kHz law that chatters, ERRATA E9).
+  /// With --scenario FILE: the scenario as parsed, with the explicit flags applied (setup and
+  /// settings are copies of its cfg / inner mode / settings; its trajectory, disturbance and
+  /// vehicle are flown). Null for --case.
+  std::shared_ptr<const Scenario> scenario;
+  std::string scenario_path;  ///< the FILE of --scenario
+  /// The name the output files and the summary use: the case's, or the scenario's name.
+  std::string run_name() const;
+  /// "digital", "paper", "paper-sampled" (--preset paper --inner sampled: the plain
+  /// 1 kHz law that chatters, ERRATA E9) or "agile"; a scenario's own preset.
   std::string preset_label() const;
 };
 

@@ -564,20 +564,26 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
   return s;
 }
 
-Scenario load_scenario(const std::string& path) {
+nlohmann::json read_scenario_json(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ScenarioError(path, path + ": cannot be read");
-  json doc;
   try {
-    doc = json::parse(in);
+    return json::parse(in);
   } catch (const json::parse_error& e) {
     throw ScenarioError(path, path + ": not valid JSON: " + e.what());
   }
+}
+
+Scenario load_scenario(const std::string& path, const nlohmann::json& patch) {
+  json doc = read_scenario_json(path);
+  if (!patch.is_null() && doc.is_object()) doc.merge_patch(patch);
   const std::filesystem::path fp(path);
   Scenario s = parse_scenario(doc, fp.has_parent_path() ? fp.parent_path().string() : ".");
-  if (!doc.is_object() || !doc.contains("name")) s.name = fp.stem().string();
+  if (!doc.contains("name")) s.name = fp.stem().string();
   return s;
 }
+
+Scenario load_scenario(const std::string& path) { return load_scenario(path, json()); }
 
 RunResult fly(const Scenario& s, TickObserver* observer) {
   return simulate(s.cfg, s.vehicle, *s.trajectory, *s.disturbance, s.settings, observer);

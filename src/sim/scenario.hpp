@@ -55,6 +55,15 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir =
 /// Throws ScenarioError, also for a file that cannot be read or is not valid JSON.
 Scenario load_scenario(const std::string& path);
 
+/// The same, with `patch` applied to the document first as a JSON merge patch (RFC 7386: an
+/// object's keys replace or, with null, remove the document's; nested objects merge). This is
+/// how smcmpc-fly's flags override a file. The Scenario's document is the patched one.
+Scenario load_scenario(const std::string& path, const nlohmann::json& patch);
+
+/// The document in `path`, as JSON (no validation). Throws ScenarioError when the file cannot be
+/// read or is not valid JSON.
+nlohmann::json read_scenario_json(const std::string& path);
+
 /// Flies the scenario: simulate(s.cfg, s.vehicle, *s.trajectory, *s.disturbance, s.settings,
 /// observer).
 RunResult fly(const Scenario& s, TickObserver* observer = nullptr);
