@@ -137,6 +137,13 @@ nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
   }
   const RunStats& s = r.stats;
   j["rotor_saturation_fraction"] = s.rotor_saturation_fraction;
+  j["position_error_rms_m"] = s.position_error_rms_m;
+  j["position_error_max_m"] = s.position_error_max_m;
+  j["rotor_delta_mean_rad_s"] = s.rotor_delta_mean_rad_s;
+  j["rotor_delta_p99_rad_s"] = s.rotor_delta_p99_rad_s;
+  j["rotor_limit_fraction"] = s.rotor_limit_fraction;
+  j["envelope_limited_fraction"] = s.envelope_limited_fraction;
+  j["mixer_desaturated_fraction"] = s.mixer_desaturated_fraction;
   j["wall_time_s"] = s.wall_time_s;
   j["sim_time_s"] = s.sim_time_s;
   j["realtime_factor"] = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0;
@@ -149,6 +156,15 @@ nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
       {"non_ok_ticks", s.non_ok_ticks},
       {"first_non_ok_status", to_string(s.first_non_ok)},
       {"first_non_ok_t_s", s.first_non_ok_t_s},
+      {"worst_status", to_string(s.worst_status)},
+      {"worst_status_t_s", s.worst_status_t_s},
+      {"position_error_rms_m", s.position_error_rms_m},
+      {"position_error_max_m", s.position_error_max_m},
+      {"rotor_delta_mean_rad_s", s.rotor_delta_mean_rad_s},
+      {"rotor_delta_p99_rad_s", s.rotor_delta_p99_rad_s},
+      {"rotor_limit_fraction", s.rotor_limit_fraction},
+      {"envelope_limited_fraction", s.envelope_limited_fraction},
+      {"mixer_desaturated_fraction", s.mixer_desaturated_fraction},
       {"integrator_steps", s.integrator.steps},
       {"integrator_restarts", s.integrator.restarts},
       {"rhs_evals", s.rhs_evals},
@@ -180,7 +196,36 @@ nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
                  {"csv", info.csv_path},
                  {"log", info.csv_path},
                  {"log_format", to_string(info.log_format)}};
+  if (info.vehicle) j["plant"] = vehicle_json(*info.vehicle);
   return j;
+}
+
+nlohmann::json vehicle_json(const VehicleParams& v) {
+  using nlohmann::json;
+  auto vec3 = [](const Vec3<double>& a) { return json::array({a(0), a(1), a(2)}); };
+  const QuadParams<double>& q = v.quad;
+  return {{"mass_kg", q.mass_kg},
+          {"Ixx_kgm2", q.Ixx_kgm2},
+          {"Iyy_kgm2", q.Iyy_kgm2},
+          {"Izz_kgm2", q.Izz_kgm2},
+          {"b_Ns2", q.b_Ns2},
+          {"d_f_Nms2", q.d_f_Nms2},
+          {"l_m", q.l_m},
+          {"Jr_kgm2", q.Jr_kgm2},
+          {"g_m_s2", q.g_m_s2},
+          {"rotor_time_constant_s", v.rotor_time_constant_s},
+          {"rotor_speed_max_rad_s", v.rotor_speed_max_rad_s},
+          {"noise",
+           {{"position_m", v.noise.position_m},
+            {"velocity_m_s", v.noise.velocity_m_s},
+            {"angle_rad", v.noise.angle_rad},
+            {"rate_rad_s", v.noise.rate_rad_s}}},
+          {"measurement_delay_ticks", v.measurement_delay_ticks},
+          {"wind",
+           {{"constant_m_s2", vec3(v.wind.constant_m_s2)},
+            {"gust_sigma_m_s2", vec3(v.wind.gust_sigma_m_s2)},
+            {"gust_time_constant_s", v.wind.gust_time_constant_s}}},
+          {"seed", v.seed}};
 }
 
 void write_summary_json(const std::string& path, const RunInfo& info, const RunResult& r) {

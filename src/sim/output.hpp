@@ -79,10 +79,20 @@ struct RunInfo {
   double rotor_thrust_max_N = 0;     ///< b w_max^2 = m g / 2 (ERRATA E8)
   std::string csv_path;              ///< the tick log (.csv or .npy)
   LogFormat log_format = LogFormat::kCsv;
+  /// The true vehicle flown (written as "plant" when set; its field names are the C++ names).
+  std::optional<VehicleParams> vehicle;
 };
 
-/// {"case", "preset", "iae": {x, y, z, phi, theta, psi}, "rotor_saturation_fraction",
-///  "wall_time_s", "sim_time_s", "ok", "error", "stats": {...}, "config": {...}, ...}
+/// The vehicle's parameters as JSON: the QuadParams fields, rotor_time_constant_s,
+/// rotor_speed_max_rad_s, noise {...}, measurement_delay_ticks, wind {constant_m_s2 [x, y, z],
+/// gust_sigma_m_s2 [x, y, z], gust_time_constant_s} and seed.
+nlohmann::json vehicle_json(const VehicleParams& v);
+
+/// {"case", "preset", "iae": {x, y, z, phi, theta, psi}, "rotor_saturation_fraction", the
+///  RunStats figures of tracking and rotor activity (position_error_rms_m, ..._max_m,
+///  rotor_delta_mean_rad_s, rotor_delta_p99_rad_s, rotor_limit_fraction,
+///  envelope_limited_fraction, mixer_desaturated_fraction), "wall_time_s", "sim_time_s", "ok",
+///  "error", "stats": {...}, "config": {...}, "plant": vehicle_json() when info.vehicle, ...}
 nlohmann::json summary_json(const RunInfo& info, const RunResult& r);
 /// Writes summary_json() to `path` (throws std::runtime_error naming the path on failure).
 void write_summary_json(const std::string& path, const RunInfo& info, const RunResult& r);

@@ -58,48 +58,55 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// The plant as the integrator sees it. At the end of an integration segment the time-dependent
-/// inputs (disturbance, and in continuous mode the trajectory) take their left limit, so a step
-/// that ends on a discontinuity never sees the value after it.
-class PlantSystem final : public OdeSystem {
+/// The continuous inner loop as the vehicle's rotor command: SMC + mixer at the integrator's
+/// state, MPC references held (ERRATA E9).
+class ContinuousInner final : public RotorCommandSource {
  public:
-  PlantSystem(const QuadParams<double>& quad, const DisturbanceProfile<double>& dist)
-      : dyn_(quad), quad_(quad), dist_(dist) {}
-
-  void rhs(double t, const StateD& x, StateD& dx) noexcept override {
-    ++calls;
-    if (t >= segment_end_s)
-      t = std::nextafter(segment_end_s, -std::numeric_limits<double>::infinity());
-    const DisturbanceAccel<double> d = disturbance_accel(dist_, quad_, t);  // ERRATA E12
-    if (ctrl != nullptr) {
-      // Continuous inner loop: SMC + mixer at the current state, MPC references held.
-      (void)ctrl->inner(t, x, *traj, scratch_);
-      dx = dyn_.derivative(x, scratch_.omega_rad_s, d);
-    } else {
-      dx = dyn_.derivative(x, omega_hold, d);  // ZOH rotor speeds
-    }
+  ContinuousInner(ControllerD& ctrl, const Trajectory<double>& traj) : ctrl_(ctrl), traj_(traj) {}
+  const Vec4<double>& rotor_command(double t_s, const StateD& x) noexcept override {
+    (void)ctrl_.inner(t_s, x, traj_, scratch_);
+    return scratch_.omega_rad_s;
   }
 
-  Vec4<double> omega_hold = Vec4<double>::Zero();
-  ControllerD* ctrl = nullptr;  ///< set: continuous mode
-  const Trajectory<double>* traj = nullptr;
-  double segment_end_s = std::numeric_limits<double>::infinity();
-  long calls = 0;
-
  private:
-  QuadDynamics<double> dyn_;
-  QuadParams<double> quad_;
-  const DisturbanceProfile<double>& dist_;
+  ControllerD& ctrl_;
+  const Trajectory<double>& traj_;
   ControllerOutput<double> scratch_;
 };
-
-/// Worst of two statuses: the first non-ok one.
-Status worst(Status a, Status b) { return a != Status::kOk ? a : b; }
 
 std::string fmt_time(double t) {
   char buf[48];
   std::snprintf(buf, sizeof buf, "%.6f", t);
   return buf;
+}
+
+/// What the vehicle's settings need of the inner mode, named by field.
+ConfigIssues check_vehicle_for_mode(const VehicleParams& v, InnerMode mode) {
+  ConfigIssues out;
+  if (mode != InnerMode::kContinuous) return out;
+  const char* why =
+      ": the continuous inner mode evaluates the SMC inside the integrator on the true state, "
+      "with no held command (use the sampled inner mode, e.g. the digital preset)";
+  if (v.rotor_time_constant_s != 0.0) {
+    out.push_back({"plant.rotor_time_constant_s", v.rotor_time_constant_s,
+                   std::string("must be 0 in the continuous inner mode") + why});
+  }
+  const SensorNoise<double>& n = v.noise;
+  const std::pair<const char*, double> sigmas[4] = {{"position_m", n.position_m},
+                                                    {"velocity_m_s", n.velocity_m_s},
+                                                    {"angle_rad", n.angle_rad},
+                                                    {"rate_rad_s", n.rate_rad_s}};
+  for (const auto& [name, sigma] : sigmas) {
+    if (sigma != 0.0) {
+      out.push_back({std::string("plant.noise.") + name, sigma,
+                     std::string("must be 0 in the continuous inner mode") + why});
+    }
+  }
+  if (v.measurement_delay_ticks != 0) {
+    out.push_back({"plant.measurement_delay_ticks", double(v.measurement_delay_ticks),
+                   std::string("must be 0 in the continuous inner mode") + why});
+  }
+  return out;
 }
 
 }  // namespace
@@ -117,55 +124,42 @@ RunResult simulate(const ControllerConfigD& cfg, const VehicleParams& vehicle,
     ConfigIssues issues = settings.check();
     const ConfigIssues v = vehicle.check();
     issues.insert(issues.end(), v.begin(), v.end());
-    // Interim (this commit): only the airframe of the true vehicle is flown so far.
-    if (!vehicle.adds_nothing()) {
-      issues.push_back({"plant", 0.0,
-                        "rotor lag, rotor limit, noise, delay and wind are not implemented yet "
-                        "(only plant.<airframe field>)"});
+    if (v.empty()) {
+      const ConfigIssues m = check_vehicle_for_mode(vehicle, settings.inner_mode);
+      issues.insert(issues.end(), m.begin(), m.end());
     }
     throw_if_invalid(std::move(issues));
   }
   ControllerD ctrl(cfg);  // validates cfg (throws ConfigError naming the field)
   const double rate_hz = value_of(cfg.inner_rate_hz);
   const long ratio = std::lround(value_of(cfg.inner_rate_hz) / value_of(cfg.outer_rate_hz));
-  const double duration_s = settings.duration_s;  // > 0, checked above
-  const long ticks = static_cast<long>(std::floor(duration_s * rate_hz + 1e-6));
   const bool continuous = settings.inner_mode == InnerMode::kContinuous;
   const bool profile = settings.profile;
   const bool restart_at_input_jumps = restarts_at_input_jumps(settings);
-  constexpr double kTimeEps = 1e-9;  // [s] a discontinuity this close to a tick is on it
+  // The held wind jumps at every tick too: in continuous mode it is the only per-tick jump.
+  const bool gusts_jump = vehicle.wind.has_gusts();
 
-  // Every time where the right-hand side may jump, inside (0, duration].
-  std::vector<double> jumps;
-  for (int i = 0; i < traj.breakpoint_count(); ++i) jumps.push_back(value_of(traj.breakpoint(i)));
-  for (int i = 0; i < dist.discontinuity_count(); ++i) {
-    jumps.push_back(value_of(dist.discontinuity(i)));
-  }
-  jumps.erase(std::remove_if(jumps.begin(), jumps.end(),
-                             [&](double t) { return !(t > kTimeEps) || t > duration_s; }),
-              jumps.end());
-  std::sort(jumps.begin(), jumps.end());
-  std::size_t next_jump = 0;
-
-  PlantSystem plant(vehicle.quad, dist);
-  if (continuous) {
-    plant.ctrl = &ctrl;
-    plant.traj = &traj;
-  }
+  TickSchedule schedule(rate_hz, ratio, settings.duration_s, traj, dist);  // duration checked
+  const double T = schedule.tick_s();
+  Vehicle plant(vehicle, dist, T);
+  ContinuousInner inner_src(ctrl, traj);
+  if (continuous) plant.set_command_source(&inner_src);
   auto integ = make_integrator(settings.integrator, plant);
 
   RunResult res;
   RunStats& st = res.stats;
+  RunStatsAccumulator acc(schedule.ticks(), T, std::sqrt(value_of(cfg.quad.omega_sq_max())),
+                          vehicle.rotor_speed_max_rad_s);
   TickRecord rec;
   StateD x = settings.x0;
-  long qp_sum = 0;
+  plant.reset(x);
   const double b = vehicle.quad.b_Ns2;  // the true rotors
   const Clock::time_point wall0 = Clock::now();
   Clock::time_point tp;
   res.ok = true;
   try {
-    for (long k = 0; k < ticks; ++k) {
-      const double t = static_cast<double>(k) / rate_hz;  // from the tick counter
+    for (long k = 0; k < schedule.ticks(); ++k) {
+      const double t = schedule.time_s(k);  // from the tick counter
       if (settings.stop_request != nullptr &&
           settings.stop_request->load(std::memory_order_relaxed)) {
         res.ok = false;
@@ -174,68 +168,51 @@ RunResult simulate(const ControllerConfigD& cfg, const VehicleParams& vehicle,
             "interrupted at t = " + fmt_time(t) + " s after " + std::to_string(k) + " ticks";
         break;
       }
+      const StateD& xm = plant.begin_tick(k, x);  // what the controller is fed
       bool restart = false;
       if (profile) tp = Clock::now();
       Status status = Status::kOk;
+      const bool due = schedule.outer_due(k);
       if (!continuous) {
-        status = ctrl.step(t, x, traj, rec.ctrl);
-        plant.omega_hold = rec.ctrl.omega_rad_s;  // held until the next tick
+        status = ctrl.step(t, xm, traj, rec.ctrl);
+        plant.command(rec.ctrl.omega_rad_s);  // held until the next tick
         // The rotor speeds jump here. CVODE always stops exactly at the tick; it restarts
         // (CVodeReInit, back to order 1) only if asked: its error test sees the jump anyway, and
         // restarting every tick costs more steps and accuracy (docs/sim.md).
         restart = (k == 0) || restart_at_input_jumps;
       } else {
-        const bool due = (k % ratio == 0);
         if (due) {
-          status = ctrl.outer_step(t, x, traj);          // MPC: new phi_r, theta_r from here on
+          status = ctrl.outer_step(t, xm, traj);         // MPC: new phi_r, theta_r from here on
           restart = (k == 0) || restart_at_input_jumps;  // the RHS jumps with them
         }
         const Status outer_status = status;
-        status = worst(status, ctrl.inner(t, x, traj, rec.ctrl));
+        status = detail::worse(status, ctrl.inner(t, xm, traj, rec.ctrl));
         rec.ctrl.outer_updated = due;
         rec.ctrl.qp_iterations = due ? ctrl.hold().qp_iterations : 0;
         rec.ctrl.outer_status = outer_status;
         rec.ctrl.status = status;
+        plant.command(rec.ctrl.omega_rad_s);  // for the log only: rhs() asks the controller
       }
+      if (gusts_jump && restart_at_input_jumps) restart = true;
       if (profile) {
         const double dt = seconds_since(tp);
         st.controller_time_s += dt;
-        if (k % ratio == 0) st.controller_outer_ticks_time_s += dt;
-      }
-      if (k % ratio == 0) {
-        ++st.mpc_steps;
-        qp_sum += rec.ctrl.qp_iterations;
-        st.qp_iterations_max = std::max(st.qp_iterations_max, rec.ctrl.qp_iterations);
+        if (due) st.controller_outer_ticks_time_s += dt;
       }
 
-      // ERRATA E13: IAE sampled at the ticks, sum |e_k| * T.
       traj.evaluate(t, rec.ref);
-      const double T = 1.0 / rate_hz;
-      using namespace state_index;
-      res.iae[0] += std::abs(x(kX) - rec.ref.pos_m(0)) * T;
-      res.iae[1] += std::abs(x(kY) - rec.ref.pos_m(1)) * T;
-      res.iae[2] += std::abs(x(kZ) - rec.ref.pos_m(2)) * T;
-      res.iae[3] += std::abs(x(kPhi) - rec.ctrl.phi_r) * T;
-      res.iae[4] += std::abs(x(kTheta) - rec.ctrl.theta_r) * T;
-      res.iae[5] += std::abs(x(kPsi) - rec.ref.yaw_rad) * T;
+      acc.tick(t, x, rec.ref, rec.ctrl, status, due);
 
-      ++st.ticks;
-      if ((rec.ctrl.saturated_low | rec.ctrl.saturated_high) != 0) ++st.saturated_ticks;
-      if (status != Status::kOk) {
-        if (st.non_ok_ticks == 0) {
-          st.first_non_ok = status;
-          st.first_non_ok_t_s = t;
-        }
-        ++st.non_ok_ticks;
-      }
       if (observer != nullptr) {
         if (profile) tp = Clock::now();
         rec.tick = k;
         rec.t_s = t;
         rec.x = x;
+        rec.x_measured = xm;
         rec.status = status;
-        rec.rotor_thrust_N = b * rec.ctrl.omega_rad_s.cwiseProduct(rec.ctrl.omega_rad_s);
-        dist.evaluate(t, rec.dist_force_N, rec.dist_torque_Nm);
+        const Vec4<double> w = plant.rotor_speeds(t);
+        rec.rotor_thrust_N = b * w.cwiseProduct(w);
+        plant.disturbance(t, rec.dist_force_N, rec.dist_torque_Nm);
         try {
           observer->on_tick(rec);
         } catch (const std::exception& e) {  // e.g. the log's disk is full: stop, say why
@@ -248,28 +225,9 @@ RunResult simulate(const ControllerConfigD& cfg, const VehicleParams& vehicle,
 
       // Integrate to the next tick, stopping (and restarting) at every discontinuity.
       if (profile) tp = Clock::now();
-      const double t_next = static_cast<double>(k + 1) / rate_hz;
-      while (next_jump < jumps.size() && jumps[next_jump] <= t + kTimeEps) {
-        restart = true;  // a jump exactly at this tick
-        ++next_jump;
-      }
-      if (restart) {
-        const double stop = (next_jump < jumps.size() && jumps[next_jump] < t_next - kTimeEps)
-                                ? jumps[next_jump]
-                                : t_next;
-        integ->reset(t, x, stop - t);
-      }
-      while (next_jump < jumps.size() && jumps[next_jump] < t_next - kTimeEps) {
-        const double tj = jumps[next_jump++];
-        plant.segment_end_s = tj;
-        integ->advance_to(tj, x);
-        const double stop = (next_jump < jumps.size() && jumps[next_jump] < t_next - kTimeEps)
-                                ? jumps[next_jump]
-                                : t_next;
-        integ->reset(tj, x, stop - tj);
-      }
-      plant.segment_end_s = t_next;
-      integ->advance_to(t_next, x);
+      const double t_next = schedule.time_s(k + 1);
+      schedule.advance(k, restart, *integ, plant, x);
+      plant.end_tick();
       if (profile) st.integrator_time_s += seconds_since(tp);
       st.sim_time_s = t_next;
 
@@ -293,10 +251,9 @@ RunResult simulate(const ControllerConfigD& cfg, const VehicleParams& vehicle,
     st.sim_time_s = e.time_s();
   }
   st.wall_time_s = seconds_since(wall0);
+  acc.finish(st, res.iae);
   st.integrator = integ->stats();
-  st.rhs_evals = plant.calls;
-  st.qp_iterations_mean = st.mpc_steps > 0 ? double(qp_sum) / double(st.mpc_steps) : 0.0;
-  st.rotor_saturation_fraction = st.ticks > 0 ? double(st.saturated_ticks) / double(st.ticks) : 0.0;
+  st.rhs_evals = plant.rhs_calls();
   res.final_state = x;
   if (observer != nullptr) {
     try {

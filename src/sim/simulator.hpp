@@ -14,6 +14,8 @@
 #include <string>
 
 #include "sim/integrator.hpp"
+#include "sim/run_stats.hpp"
+#include "sim/scheduler.hpp"
 #include "sim/vehicle.hpp"
 #include "smcmpc/controller.hpp"
 #include "smcmpc/disturbance.hpp"
@@ -62,10 +64,12 @@ bool restarts_at_input_jumps(const SimSettings& s) noexcept;
 struct TickRecord {
   long tick = 0;
   double t_s = 0.0;
-  StateD x;
+  StateD x;           ///< the TRUE state at the tick
+  StateD x_measured;  ///< the state the controller was fed (VehicleParams: noise, delay)
   TrajectoryPoint<double> ref;
   ControllerOutput<double> ctrl;
-  Vec4<double> rotor_thrust_N;  ///< b w_i^2 per rotor [N]
+  Vec4<double> rotor_thrust_N;  ///< b w_i^2 of the true rotors at the tick [N]
+  /// The disturbance profile's force plus the wind's (true mass * acceleration) [N], and torque.
   Vec3<double> dist_force_N, dist_torque_Nm;
   Status status = Status::kOk;
 };
@@ -77,33 +81,6 @@ class TickObserver {
   virtual void on_tick(const TickRecord& r) = 0;
   /// Called once when the run ends, successfully or not.
   virtual void on_finish() {}
-};
-
-/// ERRATA E13: the six IAE values, [x, y, z, phi, theta, psi].
-using Iae = std::array<double, 6>;
-inline constexpr std::array<const char*, 6> kIaeNames = {"x", "y", "z", "phi", "theta", "psi"};
-
-struct RunStats {
-  long ticks = 0;
-  long mpc_steps = 0;
-  double qp_iterations_mean = 0.0;
-  int qp_iterations_max = 0;
-  long saturated_ticks = 0;                ///< ticks with any rotor clipped
-  double rotor_saturation_fraction = 0.0;  ///< saturated_ticks / ticks
-  long non_ok_ticks = 0;                   ///< ticks whose controller status was not kOk
-  Status first_non_ok = Status::kOk;
-  double first_non_ok_t_s = -1.0;
-  double sim_time_s = 0.0;   ///< simulated time reached [s]
-  double wall_time_s = 0.0;  ///< run() wall time [s]
-  IntegratorStats integrator;
-  // With SimSettings::profile: where the wall time went [s].
-  double controller_time_s = 0.0;  ///< Controller::step / outer_step / inner at the ticks
-  /// The part of controller_time_s spent on ticks that ran the MPC (MPC + SMC + mixer); the rest
-  /// ran the SMC + mixer only. MPC ~ outer - (outer ticks) * (SMC-only time per tick).
-  double controller_outer_ticks_time_s = 0.0;
-  double integrator_time_s = 0.0;  ///< integrator, including inner() calls in continuous mode
-  double observer_time_s = 0.0;    ///< logging
-  long rhs_evals = 0;
 };
 
 struct RunResult {
