@@ -93,7 +93,7 @@ inline double max_position_gap(const std::vector<Vec3<double>>& p,
 
 /// The whole flight of case `c` with preset `p`, flown once per process and kept.
 inline const Flight& full_flight(PaperCase c, Preset p) {
-  static std::optional<Flight> cache[2][3];
+  static std::optional<Flight> cache[2][8];  // room for every Preset (cases.hpp)
   std::optional<Flight>& f = cache[static_cast<int>(c)][static_cast<int>(p)];
   if (!f) f = fly_case(c, p, 0);
   return *f;
@@ -132,6 +132,19 @@ inline void check_cvode_matches_rk4(PaperCase c, double duration_s) {
   const Flight a = fly_case(c, Preset::kDigital, duration_s, tight_cvode(), true);
   const Flight b = fly_case(c, Preset::kDigital, duration_s, rk4, true);
   ASSERT_TRUE(a.result.ok && b.result.ok) << a.result.error << b.result.error;
+  EXPECT_LT(max_position_gap(a.pos, b.pos), 1e-6);
+}
+
+/// ARKODE's explicit RK at its default tolerances against CVODE at rtol 1e-10 / atol 1e-12
+/// (issue 16), digital preset: every IAE within 0.1 % and the positions at every tick within
+/// 1e-6 m, over `duration_s` (0: the whole case).
+inline void check_erk_matches_tight_cvode(PaperCase c, double duration_s) {
+  IntegratorSettings erk;
+  erk.kind = IntegratorKind::kArkodeErk;
+  const Flight a = fly_case(c, Preset::kDigital, duration_s, erk, true);
+  const Flight b = fly_case(c, Preset::kDigital, duration_s, tight_cvode(), true);
+  ASSERT_TRUE(a.result.ok && b.result.ok) << a.result.error << b.result.error;
+  expect_iae_within(a.result.iae, b.result.iae, {0, 1, 2, 3, 4, 5}, 1e-3, "ARKODE ERK");
   EXPECT_LT(max_position_gap(a.pos, b.pos), 1e-6);
 }
 

@@ -21,6 +21,10 @@ TEST(ClosedLoopCase2, CvodeMatchesRk4InSampledModeShort) { check_cvode_matches_r
 
 TEST(ClosedLoopCase2, TighterRtolKeepsIaeShort) { check_tighter_rtol_keeps_iae(kCase, 2.0); }
 
+TEST(ClosedLoopCase2, ArkodeErkMatchesTightCvodeShort) {
+  check_erk_matches_tight_cvode(kCase, 2.0);
+}
+
 TEST(ClosedLoopCase2, IntegratorFailureEndsTheRunWithFlagAndTime) {
   check_integrator_failure_is_reported(kCase);
 }
@@ -44,6 +48,11 @@ TEST(FullClosedLoopCase2, PlainSampledPaperLawChatters) {
 TEST(FullClosedLoopCase2, CvodeMatchesRk4InSampledMode) {
   SMCMPC_REQUIRE_FULL_RUNS();
   check_cvode_matches_rk4(kCase, 0);
+}
+
+TEST(FullClosedLoopCase2, ArkodeErkMatchesTightCvodeWithinATenthOfAPercentAnd1um) {
+  SMCMPC_REQUIRE_FULL_RUNS();
+  check_erk_matches_tight_cvode(kCase, 0);
 }
 
 TEST(FullClosedLoopCase2, TighterRtolMovesNoIaeByMoreThanATenthOfAPercent) {
