@@ -383,5 +383,224 @@ TEST(Mixer, RejectsInvalidParamsNamingTheField) {
       ConfigError);
 }
 
+// ---------------------------------------------------------------- MixerMode::kDesaturate
+
+TEST(Mixer, RejectsAnUnknownModeNamingTheField) {
+  try {
+    const Mixer<double> m(QuadParams<double>::paper(), RotorLayout::kPlus,
+                          static_cast<MixerMode>(9));
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("mixer.mode"), std::string::npos) << e.what();
+  }
+  EXPECT_STREQ(to_string(MixerMode::kClip), "clip");
+  EXPECT_STREQ(to_string(MixerMode::kDesaturate), "desaturate");
+}
+
+TYPED_TEST(MixerTest, DesaturateIsExactInsideTheLimits) {
+  using S = TypeParam;
+  const QuadParams<S> q = QuadParams<S>::paper();
+  const double w_max = value_of(q.omega_max_rad_s());
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.02 * w_max, 0.98 * w_max);
+  for (int trial = 0; trial < 500; ++trial) {
+    const Mixer<S> mixer(q, trial % 2 ? RotorLayout::kX : RotorLayout::kPlus,
+                         MixerMode::kDesaturate);
+    const Eigen::Vector4d w(u(rng), u(rng), u(rng), u(rng));
+    const Vec4<S> wrench = mixer.wrench(from_double<S>(w));
+    MixerOutput<S> out;
+    ASSERT_EQ(mixer.mix(wrench, out), Status::kOk);
+    EXPECT_FALSE(out.desaturated) << "trial " << trial;
+    EXPECT_EQ(value_of(out.roll_pitch_scale), 1.0);
+    EXPECT_EQ(value_of(out.yaw_scale), 1.0);
+    EXPECT_EQ(value_of(out.thrust_shift_N), 0.0);
+    EXPECT_MATRIX_NEAR(test::values(out.wrench_achieved), test::values(wrench),
+                       (tol<S>(1e-12, 1e-4)));
+  }
+}
+
+// A yaw command far beyond the rotors' drag at hover thrust with a small roll torque: the
+// clipping mixer gives up thrust and roll with it; the desaturating one keeps both exactly and
+// gives yaw what is left (same sign).
+TEST(Mixer, DesaturateGivesUpYawBeforeThrustAndRoll) {
+  const QuadParams<double> q = QuadParams<double>::paper();
+  for (const RotorLayout layout : {RotorLayout::kPlus, RotorLayout::kX}) {
+    const Mixer<double> des(q, layout, MixerMode::kDesaturate), clip(q, layout);
+    const Eigen::Vector4d cmd(0.05, -0.03, 0.5, q.hover_thrust_N());
+    MixerOutput<double> od, oc;
+    ASSERT_EQ(des.mix(cmd, od), Status::kOk);
+    ASSERT_EQ(clip.mix(cmd, oc), Status::kOk);
+    ASSERT_TRUE(od.desaturated);
+    ASSERT_TRUE(oc.desaturated);
+    EXPECT_NEAR(od.wrench_achieved(0), cmd(0), 1e-12);
+    EXPECT_NEAR(od.wrench_achieved(1), cmd(1), 1e-12);
+    EXPECT_NEAR(od.wrench_achieved(3), cmd(3), 1e-10);
+    EXPECT_GT(od.wrench_achieved(2), 0.0);
+    EXPECT_LT(od.wrench_achieved(2), cmd(2));
+    EXPECT_NEAR(od.wrench_achieved(2), od.yaw_scale * cmd(2), 1e-12);
+    EXPECT_EQ(od.roll_pitch_scale, 1.0);
+    EXPECT_EQ(od.thrust_shift_N, 0.0);
+    // The clipping mixer loses thrust or roll/pitch here (the reason for the option).
+    EXPECT_GT((oc.wrench_achieved - cmd).cwiseAbs().segment<2>(0).maxCoeff() +
+                  std::abs(oc.wrench_achieved(3) - cmd(3)),
+              1e-3);
+  }
+}
+
+// Roll and pitch torque beyond what any collective can hold: the desaturating mixer keeps their
+// direction (a non-negative multiple of the command in the (tau_phi, tau_theta) plane) where the
+// clipping mixer turns it.
+TEST(Mixer, DesaturateKeepsTheRollPitchDirection) {
+  const QuadParams<double> q = QuadParams<double>::paper();
+  const Mixer<double> des(q, RotorLayout::kX, MixerMode::kDesaturate), clip(q, RotorLayout::kX);
+  const Eigen::Vector4d cmd(3.0, 1.0, 0.01, q.hover_thrust_N());
+  MixerOutput<double> od, oc;
+  ASSERT_EQ(des.mix(cmd, od), Status::kOk);
+  ASSERT_EQ(clip.mix(cmd, oc), Status::kOk);
+  EXPECT_LT(od.roll_pitch_scale, 1.0);
+  EXPECT_GT(od.roll_pitch_scale, 0.0);
+  const auto cross = [](const Eigen::Vector4d& a, const Eigen::Vector4d& b) {
+    return a(0) * b(1) - a(1) * b(0);
+  };
+  EXPECT_NEAR(cross(od.wrench_achieved, cmd), 0.0, 1e-9);
+  EXPECT_GT(od.wrench_achieved.head<2>().dot(cmd.head<2>()), 0.0);
+  EXPECT_NEAR(od.wrench_achieved(0), od.roll_pitch_scale * cmd(0), 1e-9);
+  const double turn =
+      std::atan2(oc.wrench_achieved(1), oc.wrench_achieved(0)) - std::atan2(cmd(1), cmd(0));
+  EXPECT_GT(std::abs(turn), 0.05) << "the clipping mixer was expected to turn the torque";
+}
+
+/// Rotor squared speeds of a wrench (Eq. (36)) in double, and whether they lie in [0, W]
+/// within `slack` (a fraction of W).
+bool fits(const Mixer<double>& m, const Eigen::Vector4d& wrench, double slack) {
+  const Eigen::Vector4d w2 = m.M_inv() * wrench;
+  const double W = m.omega_sq_max();
+  return (w2.array() >= -slack * W).all() && (w2.array() <= W * (1 + slack)).all();
+}
+
+// Random wrenches in and far outside the limits, both layouts: every rotor inside its limits,
+// roll/pitch a non-negative multiple of the command, yaw a multiple in [0, 1] of its command,
+// and the priority order against a brute-force search over the scale factors and the collective
+// (the search knows nothing of the mixer's closed form):
+//  - yaw below its command while roll/pitch and thrust are whole: no larger yaw factor fits;
+//  - thrust shifted or roll/pitch scaled: no yaw factor in [0, 1] holds both whole;
+//  - roll/pitch scaled: no collective at all holds them whole (yaw 0);
+//  - thrust shifted: no collective nearer the command holds the achieved roll/pitch.
+TEST(Mixer, DesaturatePriorityOrderMatchesABruteForceSearch) {
+  const QuadParams<double> q = QuadParams<double>::paper();
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0), thrust(-2.0, 20.0);
+  int yaw_cut = 0, thrust_shift = 0, rp_cut = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const RotorLayout layout = trial % 2 ? RotorLayout::kX : RotorLayout::kPlus;
+    const Mixer<double> m(q, layout, MixerMode::kDesaturate);
+    const double scale = std::pow(10.0, 2.0 * uni(rng));
+    const Eigen::Vector4d cmd(0.3 * scale * uni(rng), 0.3 * scale * uni(rng),
+                              0.15 * scale * uni(rng), thrust(rng));
+    MixerOutput<double> o;
+    ASSERT_EQ(m.mix(cmd, o), Status::kOk);
+    const double W = m.omega_sq_max();
+    for (int i = 0; i < 4; ++i) {
+      ASSERT_GE(o.omega_rad_s(i), 0.0);
+      ASSERT_LE(o.omega_rad_s(i) * o.omega_rad_s(i), W * (1 + 1e-12));
+    }
+    const Eigen::Vector4d& a = o.wrench_achieved;
+    const double al = o.roll_pitch_scale, be = o.yaw_scale;
+    ASSERT_GE(al, 0.0);
+    ASSERT_LE(al, 1.0);
+    ASSERT_GE(be, 0.0);
+    ASSERT_LE(be, 1.0);
+    const double tq = 1e-9 * (1.0 + cmd.cwiseAbs().maxCoeff());
+    EXPECT_NEAR(a(0), al * cmd(0), tq) << "trial " << trial;
+    EXPECT_NEAR(a(1), al * cmd(1), tq) << "trial " << trial;
+    EXPECT_NEAR(a(2), be * cmd(2), tq) << "trial " << trial;
+    EXPECT_NEAR(a(3), cmd(3) + o.thrust_shift_N, tq) << "trial " << trial;
+    EXPECT_EQ(o.desaturated, !fits(m, cmd, 0.0));
+    const bool whole = al == 1.0 && o.thrust_shift_N == 0.0;
+    Eigen::Vector4d probe = cmd;
+    if (whole && be < 1.0) {
+      ++yaw_cut;
+      for (double b = be + 0.01; b <= 1.0; b += 0.01) {
+        probe(2) = b * cmd(2);
+        EXPECT_FALSE(fits(m, probe, -1e-9)) << "trial " << trial << ": yaw " << b << " fits";
+      }
+    }
+    if (!whole) {
+      for (double b = 0.0; b <= 1.0; b += 0.01) {
+        probe(2) = b * cmd(2);
+        EXPECT_FALSE(fits(m, probe, -1e-9)) << "trial " << trial << ": whole with yaw " << b;
+      }
+    }
+    probe(2) = 0.0;
+    if (al < 1.0) {
+      ++rp_cut;
+      probe.head<2>() = cmd.head<2>();
+      for (double T = -5.0; T <= 20.0; T += 0.05) {
+        probe(3) = T;
+        EXPECT_FALSE(fits(m, probe, -1e-9)) << "trial " << trial << ": rp whole at T " << T;
+      }
+    }
+    if (o.thrust_shift_N != 0.0) {
+      ++thrust_shift;
+      probe.head<2>() = a.head<2>();
+      const double shift = std::abs(o.thrust_shift_N);
+      for (double d = 0.0; d < shift - 1e-3; d += 0.02) {
+        for (const double sgn : {-1.0, 1.0}) {
+          probe(3) = cmd(3) + sgn * d;
+          EXPECT_FALSE(fits(m, probe, -1e-9))
+              << "trial " << trial << ": a shift of " << d << " < " << shift << " fits";
+        }
+      }
+    }
+  }
+  // The property test reached every branch.
+  EXPECT_GT(yaw_cut, 10);
+  EXPECT_GT(thrust_shift, 10);
+  EXPECT_GT(rp_cut, 10);
+}
+
+TYPED_TEST(MixerTest, DesaturateNeverLeavesTheLimitsAndKeepsDirections) {
+  using S = TypeParam;
+  const QuadParams<S> q = QuadParams<S>::paper();
+  const double w2_max = value_of(q.omega_sq_max());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> sign(-1.0, 1.0), expo(-4.0, 2.0);
+  for (int trial = 0; trial < 1000; ++trial) {
+    const Mixer<S> mixer(q, trial % 2 ? RotorLayout::kX : RotorLayout::kPlus,
+                         MixerMode::kDesaturate);
+    Eigen::Vector4d wd;
+    for (int i = 0; i < 4; ++i) wd(i) = sign(rng) * std::pow(10.0, expo(rng));
+    wd(3) = std::abs(wd(3)) * 10.0;
+    MixerOutput<S> out;
+    ASSERT_EQ(mixer.mix(from_double<S>(wd), out), Status::kOk);
+    const Eigen::Vector4d a = test::values(out.wrench_achieved);
+    for (int i = 0; i < 4; ++i) {
+      const double om = value_of(out.omega_rad_s(i));
+      ASSERT_TRUE(std::isfinite(om));
+      ASSERT_GE(om, 0.0);
+      ASSERT_LE(om * om, w2_max * (1 + tol<S>(1e-12, 1e-5)));
+    }
+    // roll/pitch: a non-negative multiple of the command (cross product ~ 0, dot >= 0)
+    const double n = wd.head<2>().norm();
+    EXPECT_NEAR((a(0) * wd(1) - a(1) * wd(0)) / (n * n + 1e-30), 0.0, (tol<S>(1e-9, 1e-3)))
+        << "trial " << trial;
+    EXPECT_GE(a.head<2>().dot(wd.head<2>()), -(tol<S>(1e-12, 1e-4)) * n * n);
+    // yaw: the same sign as its command, or zero (up to the rounding of Eq. (17) [N m])
+    EXPECT_GE(a(2) * wd(2), -(tol<S>(1e-12, 1e-5)) * std::abs(wd(2)));
+  }
+}
+
+TYPED_TEST(MixerTest, DesaturateDoesNotAllocate) {
+  using S = TypeParam;
+  const Mixer<S> mixer(QuadParams<S>::paper(), RotorLayout::kPlus, MixerMode::kDesaturate);
+  Vec4<S> w;
+  w << S(2), S(-1), S(0.4), S(9);
+  MixerOutput<S> out;
+  Status st = Status::kInvalidArgument;
+  EXPECT_NO_ALLOCATION(st = mixer.mix(w, out));
+  EXPECT_EQ(st, Status::kOk);
+  EXPECT_TRUE(out.desaturated);
+}
+
 }  // namespace
 }  // namespace smcmpc

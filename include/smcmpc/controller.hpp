@@ -30,6 +30,7 @@
 #include <string>
 
 #include "smcmpc/attitude_reference.hpp"
+#include "smcmpc/envelope.hpp"
 #include "smcmpc/measurement_filter.hpp"
 #include "smcmpc/mixer.hpp"
 #include "smcmpc/mpc.hpp"
@@ -77,6 +78,12 @@ struct ControllerConfig {
   /// The airframe's rotor layout for the mixer: the paper's + frame (Eq. (17)) or an X frame
   /// (mixer.hpp and docs/plant.md give the numbering and spin directions of both).
   RotorLayout rotor_layout = RotorLayout::kPlus;
+  /// What the mixer does with a wrench the rotors cannot give: the paper's per-rotor clipping
+  /// (Eq. (37), ERRATA E8) or the priority desaturation of docs/envelope.md.
+  MixerMode mixer_mode = MixerMode::kClip;
+  /// Envelope-aware bounds on the MPC's move in place of the box of Eq. (62) (envelope.hpp,
+  /// docs/envelope.md); off by default.
+  EnvelopeSettings<Scalar> envelope{};
   ReferenceRates reference_rates = ReferenceRates::kZero;
   Scalar inner_rate_hz = Scalar(1000);  ///< SMC + mixer rate [Hz] (step() call rate)
   Scalar outer_rate_hz = Scalar(100);   ///< MPC rate [Hz]; inner / outer must be an integer
@@ -112,10 +119,18 @@ struct ControllerConfig {
     return c;
   }
 
-  /// digital() with envelope-aware MPC bounds from the airframe, the scheduled thrust model and
-  /// the desaturating mixer (envelope.hpp, docs/envelope.md).
+  /// digital() with envelope-aware MPC bounds from the airframe, the scheduled thrust model,
+  /// the desaturating mixer and MPC and attitude settings derived from c.quad (envelope.hpp,
+  /// docs/envelope.md). Set quad first when starting from another airframe: agile_for(quad).
   static ControllerConfig agile() {
     ControllerConfig c = digital();
+    apply_agile_design(c);
+    return c;
+  }
+  /// agile() for another airframe: every derived setting follows `quad`.
+  static ControllerConfig agile_for(const QuadParams<Scalar>& quad) {
+    ControllerConfig c = digital();
+    c.quad = quad;
     apply_agile_design(c);
     return c;
   }
@@ -145,6 +160,13 @@ struct ControllerConfig {
     }
     if (rotor_layout != RotorLayout::kPlus && rotor_layout != RotorLayout::kX) {
       out.push_back({prefix + ".rotor_layout", double(rotor_layout), "unknown RotorLayout"});
+    }
+    if (mixer_mode != MixerMode::kClip && mixer_mode != MixerMode::kDesaturate) {
+      out.push_back({prefix + ".mixer_mode", double(mixer_mode), "unknown MixerMode"});
+    }
+    {
+      const ConfigIssues e = envelope.check(prefix + ".envelope");
+      out.insert(out.end(), e.begin(), e.end());
     }
     if (reference_rates != ReferenceRates::kZero && reference_rates != ReferenceRates::kFromPlan) {
       out.push_back(
@@ -204,6 +226,12 @@ struct ControllerOutput {
   /// The mixer could not give the commanded wrench and gave part of it up on this tick (any
   /// rotor clipped, or the desaturating mixer gave up yaw torque or more).
   bool mixer_desaturated = false;
+  /// The tilt bound of the latest outer step [rad]: asin of the envelope radius s of
+  /// docs/envelope.md (Eq. (E2)), or of the box corner of Eq. (62) without the envelope.
+  Scalar tilt_bound_rad = Scalar(0);
+  /// The half-widths of the box on (u_x, u_y) at the latest outer step (symmetric envelope; the
+  /// larger of |u_min|, |u_max| for the paper's box).
+  Vec2<Scalar> u_bound = Vec2<Scalar>::Zero();
 };
 
 namespace detail {
@@ -244,6 +272,11 @@ struct OuterHold {
   bool valid = false;           ///< an outer step has run since reset()
   Status status = Status::kOk;  ///< of that outer step
   int qp_iterations = 0;
+  bool envelope_limited = false;                ///< u(k) lies on its bound (ControllerOutput)
+  Scalar tilt_bound_rad = Scalar(0);            ///< ControllerOutput::tilt_bound_rad
+  Vec2<Scalar> u_bound = Vec2<Scalar>::Zero();  ///< ControllerOutput::u_bound
+  /// The envelope of the latest outer step (envelope.enabled only).
+  EnvelopeBounds<Scalar> envelope{};
 };
 
 /// The cascade of Fig. 2.
@@ -259,7 +292,7 @@ class Controller {
   explicit Controller(const ControllerConfig<Scalar>& config)
       : config_(validated(config)),
         smc_(config.quad, config.smc, config.smc_options),
-        mixer_(config.quad, config.rotor_layout),
+        mixer_(config.quad, config.rotor_layout, config.mixer_mode),
         mpc_(config.quad, config.mpc, config.mpc_options),
         ratio_(config.rate_ratio()),
         filter_(config.measurement_filter, Scalar(1) / config.inner_rate_hz) {
@@ -364,6 +397,7 @@ class Controller {
     filter_.reset();
     hold_ = OuterHold<Scalar>{};
     mpc_.reset();
+    mpc_.clear_input_bounds();
     last_safe_ = ControllerOutput<Scalar>{};
     const Vec4<Scalar> hover(Scalar(0), Scalar(0), Scalar(0), config_.quad.hover_thrust_N());
     MixerOutput<Scalar> mo;
@@ -431,12 +465,14 @@ class Controller {
                     const InnerReference<Scalar>& inner_now, bool inner_ok) noexcept {
     using namespace state_index;
     Status st = Status::kOk;
-    if (config_.mpc_options.thrust_model == ThrustModel::kScheduled) {
-      // The latest achieved thrust: what the mixer would produce now with the held references.
-      ControllerOutput<Scalar> now;
+    const bool scheduled = config_.mpc_options.thrust_model == ThrustModel::kScheduled;
+    ControllerOutput<Scalar> now;
+    if (scheduled || config_.envelope.enabled) {
+      // What the inner loop and the mixer would do now with the held references.
       (void)inner_core(t_s, x, inner_now, inner_ok, now);
-      st = detail::worse(st, mpc_.update_thrust(now.wrench_achieved(3)));
     }
+    // The latest achieved thrust (ERRATA E7).
+    if (scheduled) st = detail::worse(st, mpc_.update_thrust(now.wrench_achieved(3)));
     const typename MpcType::Xi xi = MpcType::xi_from_state(x);  // Eq. (43)
     // ERRATA E11: a non-finite window keeps the last good one.
     const Status sr = sw == Status::kOk ? mpc_.set_reference(w) : sw;
@@ -447,9 +483,30 @@ class Controller {
       (void)mpc_.set_reference(here);
     }
     st = detail::worse(st, sr);
+    if (config_.envelope.enabled) set_envelope(x, now);
     Vec2<Scalar> u;
     const Status sm = mpc_.step(xi, u);  // Eqs. (61)-(62)
     st = detail::worse(st, sm);
+    {
+      // On its bound: within a millionth of the box's width (the QP lands exactly on it).
+      const Vec2<Scalar> lo = mpc_.input_lower(), hi = mpc_.input_upper();
+      bool on = false;
+      for (int i = 0; i < 2; ++i) {
+        const double eps = 1e-6 * (value_of(hi(i)) - value_of(lo(i))) + 1e-12;
+        on = on || value_of(u(i)) <= value_of(lo(i)) + eps ||
+             value_of(u(i)) >= value_of(hi(i)) - eps;
+      }
+      hold_.envelope_limited = on;
+      using std::abs;
+      using std::asin;
+      using std::sqrt;
+      for (int i = 0; i < 2; ++i) {
+        hold_.u_bound(i) = value_of(hi(i)) > -value_of(lo(i)) ? hi(i) : Scalar(-lo(i));
+      }
+      Scalar r = sqrt(hold_.u_bound.squaredNorm());
+      if (value_of(r) > 1.0) r = Scalar(1);
+      hold_.tilt_bound_rad = config_.envelope.enabled ? hold_.envelope.tilt_bound_rad : asin(r);
+    }
     AttitudeAngles<Scalar> ang;
     const Status sa = attitude_reference(u, x(kPsi), config_.attitude_mode, ang);  // (63)-(64)
     st = detail::worse(st, sa);
@@ -509,7 +566,10 @@ class Controller {
     out.surface = so.surface;
     out.saturated_low = mo.saturated_low;
     out.saturated_high = mo.saturated_high;
-    out.mixer_desaturated = (mo.saturated_low | mo.saturated_high) != 0;
+    out.mixer_desaturated = mo.desaturated;
+    out.envelope_limited = hold_.envelope_limited;
+    out.tilt_bound_rad = hold_.tilt_bound_rad;
+    out.u_bound = hold_.u_bound;
     out.outer_updated = false;
     out.qp_iterations = 0;
     out.outer_status = Status::kOk;
@@ -522,6 +582,22 @@ class Controller {
   static bool point_finite(const TrajectoryPoint<Scalar>& p) noexcept {
     return all_finite(p.pos_m) && all_finite(p.vel_m_s) && all_finite(p.acc_m_s2) &&
            is_finite(p.yaw_rad) && is_finite(p.yaw_rate_rad_s) && is_finite(p.yaw_acc_rad_s2);
+  }
+
+  /// The envelope bounds of docs/envelope.md (Eqs. (E1)-(E4)) from the altitude law's vertical
+  /// acceleration in `now` (Eq. (29): F_z cos(phi) cos(theta) / m) and the direction of demand:
+  /// the last move plus the reference's acceleration over the first model step, in units of u.
+  void set_envelope(const State<Scalar>& x, const ControllerOutput<Scalar>& now) noexcept {
+    using namespace state_index;
+    using std::cos;
+    const Scalar a_z =
+        now.wrench_cmd(3) * cos(x(kPhi)) * cos(x(kTheta)) / config_.quad.mass_kg;  // Eq. (29)
+    const auto& w = mpc_.reference();
+    const Scalar k = Scalar(1) / (config_.mpc.dt_s * config_.quad.g_m_s2);
+    const Vec2<Scalar> d(hold_.u_xy(0) + (w(1, 1) - w(1, 0)) * k,
+                         hold_.u_xy(1) + (w(3, 1) - w(3, 0)) * k);
+    hold_.envelope = envelope_bounds(config_.envelope, config_.quad, a_z, d);
+    (void)mpc_.set_input_bounds(-hold_.envelope.half_width, hold_.envelope.half_width);
   }
 
   /// ReferenceRates::kFromPlan: the angle rates implied by the planned u(k+1) at the same yaw.
@@ -553,7 +629,6 @@ using ControllerD = Controller<double, 10>;
 
 }  // namespace smcmpc
 
-#include "smcmpc/envelope.hpp"
 #include "smcmpc/noise_design.hpp"
 
 namespace smcmpc {

@@ -1,17 +1,203 @@
 /// @file
-/// The airframe's flight envelope for ControllerConfig::agile(): envelope-aware MPC bounds,
-/// the scheduled thrust model and the desaturating mixer (docs/envelope.md).
-/// Included by controller.hpp after ControllerConfig; include controller.hpp, not this file.
+/// The airframe's flight envelope for ControllerConfig::agile() (issue 15, docs/envelope.md):
+///  - EnvelopeSettings and envelope_bounds(): each outer step, the bounds on the MPC's move
+///    (u_x, u_y) from the thrust the rotors can give, minus what the altitude loop needs, minus a
+///    reserve for attitude control, capped at a maximum tilt and kept inside the disc of Eq. (40);
+///  - apply_agile_design(): the agile preset's settings, derived from the airframe (QuadParams).
+/// The paper's fixed box of Eq. (62) is the special case "no envelope" (EnvelopeSettings::enabled
+/// false, the default).
+/// Included by controller.hpp before ControllerConfig; include controller.hpp, not this file.
 #pragma once
 
-#include "smcmpc/controller.hpp"
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "smcmpc/config_error.hpp"
+#include "smcmpc/detail/checks.hpp"
+#include "smcmpc/mixer.hpp"
+#include "smcmpc/mpc_model.hpp"
+#include "smcmpc/params.hpp"
+#include "smcmpc/smc_options.hpp"
+#include "smcmpc/types.hpp"
 
 namespace smcmpc {
 
-/// In progress (issue 15): for now agile() is digital() with the scheduled thrust model only.
+/// Envelope-aware bounds on the MPC's move (docs/envelope.md, "The envelope bounds").
+template <typename Scalar>
+struct EnvelopeSettings {
+  /// false: the paper's fixed box [u_min, u_max] of Eq. (62) (MpcSettings). true: the bounds
+  /// below are recomputed at every outer step and replace that box.
+  bool enabled = false;
+  /// Fraction of the rotors' total thrust 4 b w_max^2 kept back for the attitude loop's
+  /// differential thrust, in [0, 1).
+  Scalar thrust_reserve = Scalar(0.2);
+  /// Cap on the tilt of the thrust axis [rad], in (0, pi/2): |u| <= sin(max_tilt_rad).
+  Scalar max_tilt_rad = Scalar(0.7);
+  /// Smallest share of the disc's radius^2 given to either axis, in (0, 0.5]: 0.5 is the square
+  /// inscribed in the disc, smaller values let the box follow the direction of demand.
+  Scalar min_axis_share = Scalar(0.1);
+  /// Floor on each half-width [-] (the horizontal loop keeps this much authority even when the
+  /// altitude loop needs every newton), >= 0 and below sin(max_tilt_rad) / 2.
+  Scalar min_half_width = Scalar(0.02);
+
+  /// Every invalid field, named `<prefix>.<field>`. Empty when valid.
+  ConfigIssues check(const std::string& prefix = "envelope") const {
+    ConfigIssues out;
+    if (detail::check_finite(out, prefix + ".thrust_reserve", thrust_reserve) &&
+        !(value_of(thrust_reserve) >= 0.0 && value_of(thrust_reserve) < 1.0)) {
+      out.push_back({prefix + ".thrust_reserve", value_of(thrust_reserve), "must lie in [0, 1)"});
+    }
+    const double pi_2 = 1.5707963267948966;
+    const bool tilt_ok = detail::check_finite(out, prefix + ".max_tilt_rad", max_tilt_rad);
+    if (tilt_ok && !(value_of(max_tilt_rad) > 0.0 && value_of(max_tilt_rad) < pi_2)) {
+      out.push_back({prefix + ".max_tilt_rad", value_of(max_tilt_rad),
+                     "must lie in (0, pi/2): the thrust axis must point up (Eq. (40))"});
+    }
+    if (detail::check_finite(out, prefix + ".min_axis_share", min_axis_share) &&
+        !(value_of(min_axis_share) > 0.0 && value_of(min_axis_share) <= 0.5)) {
+      out.push_back({prefix + ".min_axis_share", value_of(min_axis_share), "must lie in (0, 0.5]"});
+    }
+    if (detail::check_finite(out, prefix + ".min_half_width", min_half_width) && tilt_ok) {
+      const double cap = 0.5 * std::sin(value_of(max_tilt_rad));
+      if (!(value_of(min_half_width) >= 0.0 && value_of(min_half_width) < cap)) {
+        out.push_back(
+            {prefix + ".min_half_width", value_of(min_half_width),
+             "must lie in [0, sin(max_tilt_rad) / 2) = [0, " + detail::fmt(cap, 6) + ")"});
+      }
+    }
+    return out;
+  }
+};
+
+/// One outer step's envelope (docs/envelope.md): the half-widths of the box on (u_x, u_y) and
+/// the quantities they came from.
+template <typename Scalar>
+struct EnvelopeBounds {
+  Vec2<Scalar> half_width = Vec2<Scalar>::Zero();  ///< a_x, a_y: |u_x| <= a_x, |u_y| <= a_y
+  Scalar radius = Scalar(0);              ///< s = |u| allowed, sin of the tilt bound (Eq. (E2))
+  Scalar tilt_bound_rad = Scalar(0);      ///< asin(s)
+  Scalar thrust_available_N = Scalar(0);  ///< F_av = (1 - reserve) 4 b w_max^2 (Eq. (E1))
+  /// The altitude loop needs more than F_av even level: the box is at its floor.
+  bool vertical_limited = false;
+};
+
+/// The envelope of one outer step (docs/envelope.md, Eqs. (E1)-(E4)):
+///   F_av  = (1 - rho) 4 b w_max^2                                         (E1)
+///   s     = min(sqrt(1 - (m a_z / F_av)^2), sin(tilt_max)),  0 if m a_z >= F_av   (E2)
+///   w_x   = clamp(d_x^2 / |d|^2, w_min, 1 - w_min)  (1/2 if |d| = 0)      (E3)
+///   a_x   = max(s sqrt(w_x), a_min),  a_y = max(s sqrt(1 - w_x), a_min)   (E4)
+/// with a_z [m/s^2] the vertical acceleration the altitude law asks for (g + z_r_ddot - lambda
+/// e_z_dot - k sgn(s_z) of Eq. (29)) and d the direction of demand. a_x^2 + a_y^2 <= s^2 (plus
+/// the floors) < 1: the box lies inside the disc of Eq. (40). No allocation, no throw.
+template <typename Scalar>
+EnvelopeBounds<Scalar> envelope_bounds(const EnvelopeSettings<Scalar>& e,
+                                       const QuadParams<Scalar>& quad, const Scalar& a_z_m_s2,
+                                       const Vec2<Scalar>& demand) noexcept {
+  using std::asin;
+  using std::sin;
+  using std::sqrt;
+  EnvelopeBounds<Scalar> out;
+  const Scalar F_max = Scalar(4) * quad.b_Ns2 * quad.omega_sq_max();  // 4 b w_max^2, ERRATA E8
+  out.thrust_available_N = (Scalar(1) - e.thrust_reserve) * F_max;    // (E1)
+  Scalar a_z = a_z_m_s2;
+  if (!(value_of(a_z) > 0.0)) a_z = Scalar(0);  // a falling command needs no thrust (NaN too)
+  const Scalar c_min = quad.mass_kg * a_z / out.thrust_available_N;  // smallest cos(tilt)
+  const Scalar s_tilt = sin(e.max_tilt_rad);
+  Scalar s(0);
+  if (value_of(c_min) < 1.0) s = sqrt(Scalar(1) - c_min * c_min);  // (E2)
+  out.vertical_limited = !(value_of(c_min) < 1.0);
+  if (value_of(s) > value_of(s_tilt)) s = s_tilt;
+  out.radius = s;
+  out.tilt_bound_rad = asin(s);
+  // (E3): the share of s^2 that goes to u_x, following the demand's direction.
+  const Scalar d2 = demand.squaredNorm();
+  Scalar w = Scalar(0.5);
+  if (value_of(d2) > 1e-12 && is_finite(d2)) w = demand(0) * demand(0) / d2;
+  if (value_of(w) < value_of(e.min_axis_share)) w = e.min_axis_share;
+  if (value_of(w) > 1.0 - value_of(e.min_axis_share)) w = Scalar(1) - e.min_axis_share;
+  out.half_width << s * sqrt(w), s * sqrt(Scalar(1) - w);  // (E4)
+  for (int i = 0; i < 2; ++i) {
+    if (value_of(out.half_width(i)) < value_of(e.min_half_width)) {
+      out.half_width(i) = e.min_half_width;
+    }
+  }
+  return out;
+}
+
+template <typename Scalar>
+struct ControllerConfig;
+
+/// The agile preset's numbers for an airframe (docs/envelope.md, "The agile preset", Eqs.
+/// (E5)-(E8)); apply_agile_design() writes them into a configuration.
+template <typename Scalar>
+struct AgileDesign {
+  Scalar max_tilt_rad;    ///< (E5) min(0.7, acos(m g / F_av))
+  Scalar lambda_att;      ///< (E6) 0.9 sqrt(l b w_max^2 / (I theta_max)) [1/s]
+  Scalar thrust_reserve;  ///< (E7) (I_xx + I_yy) lambda^2 (theta_max / 2) / (l 4 b w_max^2)
+  Scalar outer_omega;     ///< (E8) lambda / 4 [rad/s]
+  Scalar q_position;      ///< Table 2's 100
+  Scalar q_velocity;      ///< (E8) 2 q_p / omega^2
+  Scalar r_input;         ///< (E8) q_p g^2 / omega^4
+
+  static AgileDesign from(const QuadParams<Scalar>& q) {
+    using std::acos;
+    using std::sqrt;
+    AgileDesign d;
+    const Scalar f_max = q.b_Ns2 * q.omega_sq_max();  // one rotor's thrust limit [N], ERRATA E8
+    const Scalar F_max = Scalar(4) * f_max;
+    const Scalar I = value_of(q.Ixx_kgm2) > value_of(q.Iyy_kgm2) ? q.Ixx_kgm2 : q.Iyy_kgm2;
+    // (E7) needs lambda and theta_max, (E5) needs rho: take theta_max at rho = 0.2 first; the
+    // reserve then follows, clamped to [0.05, 0.5], and the tilt cap from it.
+    Scalar theta = Scalar(0.7);
+    const Scalar level = acos(q.hover_thrust_N() / (Scalar(0.8) * F_max));
+    if (value_of(level) < value_of(theta)) theta = level;
+    d.lambda_att = Scalar(0.9) * sqrt(q.l_m * f_max / (I * theta));  // (E6)
+    d.thrust_reserve = (q.Ixx_kgm2 + q.Iyy_kgm2) * d.lambda_att * d.lambda_att *
+                       (theta / Scalar(2)) / (q.l_m * F_max);  // (E7)
+    if (value_of(d.thrust_reserve) < 0.05) d.thrust_reserve = Scalar(0.05);
+    if (value_of(d.thrust_reserve) > 0.5) d.thrust_reserve = Scalar(0.5);
+    const Scalar c = q.hover_thrust_N() / ((Scalar(1) - d.thrust_reserve) * F_max);
+    d.max_tilt_rad = Scalar(0.7);  // (E5)
+    if (value_of(c) < 1.0 && value_of(acos(c)) < value_of(d.max_tilt_rad)) d.max_tilt_rad = acos(c);
+    if (!(value_of(c) < 1.0)) d.max_tilt_rad = Scalar(0.05);  // cannot even hover with the reserve
+    d.outer_omega = d.lambda_att / Scalar(4);                 // (E8)
+    d.q_position = Scalar(100);
+    const Scalar w2 = d.outer_omega * d.outer_omega;
+    d.q_velocity = Scalar(2) * d.q_position / w2;
+    d.r_input = d.q_position * q.g_m_s2 * q.g_m_s2 / (w2 * w2);
+    return d;
+  }
+};
+
+/// The agile preset on top of digital() (docs/envelope.md, "The agile preset"); every number is
+/// derived from the airframe c.quad (AgileDesign::from):
+///  - the desaturating mixer (MixerMode::kDesaturate) and the envelope bounds with the reserve
+///    of (E7) and the tilt cap of (E5); the scheduled thrust model (ERRATA E7) with its band
+///    widened to the thrust the envelope allows;
+///  - roll and pitch surface slopes lambda of (E6) (yaw and altitude keep digital()'s), the
+///    SMC's sampled-data sizing of ERRATA E9 unchanged (SmcOptions::sampled);
+///  - MPC weights placing the unconstrained outer loop's poles at a critically damped pair of
+///    (E8), four times slower than the attitude loop.
 template <typename Scalar>
 void apply_agile_design(ControllerConfig<Scalar>& c) {
+  const AgileDesign<Scalar> d = AgileDesign<Scalar>::from(c.quad);
+  c.mixer_mode = MixerMode::kDesaturate;
+  c.envelope.enabled = true;
+  c.envelope.thrust_reserve = d.thrust_reserve;
+  c.envelope.max_tilt_rad = d.max_tilt_rad;
+  c.envelope.min_axis_share = Scalar(0.3);
+  c.envelope.min_half_width = Scalar(0.02);
   c.mpc_options.thrust_model = ThrustModel::kScheduled;
+  c.mpc_options.thrust_band_max = (Scalar(1) - d.thrust_reserve) * Scalar(4) * c.quad.b_Ns2 *
+                                  c.quad.omega_sq_max() / c.quad.hover_thrust_N();
+  c.smc.lambda_phi = d.lambda_att;
+  c.smc.lambda_theta = d.lambda_att;
+  c.mpc.Q = Mat4<Scalar>::Zero();
+  c.mpc.Q(0, 0) = c.mpc.Q(2, 2) = d.q_position;
+  c.mpc.Q(1, 1) = c.mpc.Q(3, 3) = d.q_velocity;
+  c.mpc.R = Mat2<Scalar>::Identity() * d.r_input;
 }
 
 }  // namespace smcmpc

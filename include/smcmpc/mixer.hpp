@@ -54,6 +54,22 @@ constexpr const char* to_string(RotorLayout l) noexcept {
   return l == RotorLayout::kPlus ? "plus" : l == RotorLayout::kX ? "x" : "unknown";
 }
 
+/// What the mixer does with a wrench the rotors cannot give (docs/envelope.md).
+enum class MixerMode : std::uint8_t {
+  /// Eq. (37) with ERRATA E8: each rotor's squared speed clipped on its own (the paper). The
+  /// wrench that results can have its roll/pitch torque turned in any direction.
+  kClip = 0,
+  /// Priority desaturation (docs/envelope.md, "The desaturating mixer"): roll/pitch torque keeps
+  /// its direction and is scaled down only when no collective can hold it, the collective
+  /// thrust is shifted as little as needed, and yaw torque is given up first.
+  kDesaturate = 1,
+};
+
+/// Short stable name, for logs.
+constexpr const char* to_string(MixerMode m) noexcept {
+  return m == MixerMode::kClip ? "clip" : m == MixerMode::kDesaturate ? "desaturate" : "unknown";
+}
+
 /// What the mixer did with one wrench command.
 template <typename Scalar>
 struct MixerOutput {
@@ -62,9 +78,20 @@ struct MixerOutput {
       Vec4<Scalar>::Zero();  ///< w_hat of Eq. (36) before clipping [rad^2/s^2]
   /// [tau_phi, tau_theta, tau_psi] [N m] and F_z [N] actually produced by the clipped speeds.
   Vec4<Scalar> wrench_achieved = Vec4<Scalar>::Zero();
-  std::uint8_t saturated_low = 0;   ///< bit i set: rotor i+1 was clipped at 0 (w_hat <= 0)
-  std::uint8_t saturated_high = 0;  ///< bit i set: rotor i+1 was clipped at w_max
-  /// True when any rotor was clipped.
+  /// bit i set: rotor i+1's exact command w_hat of Eq. (36) was <= 0 (kClip: it was clipped to
+  /// 0; kDesaturate: the wrench was desaturated because of it or another rotor).
+  std::uint8_t saturated_low = 0;
+  std::uint8_t saturated_high = 0;  ///< bit i set: w_hat_i >= w_max^2 (as saturated_low)
+  /// The mixer gave up part of the wrench: kClip, any rotor clipped; kDesaturate, any of the
+  /// three factors below differs from exact.
+  bool desaturated = false;
+  /// kDesaturate: the factor in [0, 1] on the commanded (tau_phi, tau_theta) (1: kept whole).
+  Scalar roll_pitch_scale = Scalar(1);
+  /// kDesaturate: the factor in [0, 1] on the commanded tau_psi (1: kept whole).
+  Scalar yaw_scale = Scalar(1);
+  /// kDesaturate: the achieved collective thrust minus the commanded one [N] (0: kept).
+  Scalar thrust_shift_N = Scalar(0);
+  /// True when any rotor's exact command was outside [0, w_max^2].
   bool any_saturated() const noexcept { return (saturated_low | saturated_high) != 0; }
 };
 
@@ -74,11 +101,15 @@ class Mixer {
  public:
   /// Validates `quad` and `layout` (throws ConfigError naming the bad field: `quad.*` or
   /// `mixer.layout`). Precomputes M and M^-1. The default is the paper's + frame.
-  explicit Mixer(const QuadParams<Scalar>& quad, RotorLayout layout = RotorLayout::kPlus)
-      : quad_(quad), layout_(layout) {
+  explicit Mixer(const QuadParams<Scalar>& quad, RotorLayout layout = RotorLayout::kPlus,
+                 MixerMode mode = MixerMode::kClip)
+      : quad_(quad), layout_(layout), mode_(mode) {
     ConfigIssues issues = quad.check();
     if (layout != RotorLayout::kPlus && layout != RotorLayout::kX) {
       issues.push_back({"mixer.layout", double(layout), "unknown RotorLayout"});
+    }
+    if (mode != MixerMode::kClip && mode != MixerMode::kDesaturate) {
+      issues.push_back({"mixer.mode", double(mode), "unknown MixerMode"});
     }
     throw_if_invalid(std::move(issues));
     const Scalar lb = quad.l_m * quad.b_Ns2, d = quad.d_f_Nms2, b = quad.b_Ns2;
@@ -121,6 +152,7 @@ class Mixer {
   const Mat4<Scalar>& M_inv() const noexcept { return M_inv_; }  ///< Eq. (36)
   const QuadParams<Scalar>& params() const noexcept { return quad_; }
   RotorLayout layout() const noexcept { return layout_; }
+  MixerMode mode() const noexcept { return mode_; }
   /// Upper clip w_max^2 = m g / (2 b) [rad^2/s^2], ERRATA E8.
   Scalar omega_sq_max() const noexcept { return omega_sq_max_; }
 
@@ -135,22 +167,35 @@ class Mixer {
     return omega_rad_s(3) + omega_rad_s(2) - omega_rad_s(1) - omega_rad_s(0);
   }
 
-  /// Eqs. (36)-(37) with ERRATA E8: squared speeds from the wrench, clipped to
-  /// [0, m g / (2 b)] before the square root. Never writes a NaN: a non-finite wrench gives
-  /// all rotors at 0 and Status::kNonFiniteInput.
+  /// Eqs. (36)-(37) with ERRATA E8: squared speeds from the wrench, then, for a wrench outside
+  /// what the rotors can give, either each rotor clipped to [0, m g / (2 b)] (MixerMode::kClip)
+  /// or the priority desaturation (kDesaturate, docs/envelope.md). Never writes a NaN: a
+  /// non-finite wrench gives all rotors at 0 and Status::kNonFiniteInput.
   Status mix(const Vec4<Scalar>& wrench_cmd, MixerOutput<Scalar>& out) const noexcept {
-    using std::sqrt;
-    Status status = Status::kOk;
     out.saturated_low = 0;
     out.saturated_high = 0;
+    out.desaturated = false;
+    out.roll_pitch_scale = Scalar(1);
+    out.yaw_scale = Scalar(1);
+    out.thrust_shift_N = Scalar(0);
     if (!all_finite(wrench_cmd)) {
       out.omega_sq_cmd.setZero();
       out.omega_rad_s.setZero();
       out.saturated_low = 0x0F;
+      out.desaturated = true;
       out.wrench_achieved.setZero();
       return Status::kNonFiniteInput;
     }
     out.omega_sq_cmd.noalias() = M_inv_ * wrench_cmd;  // Eq. (36)
+    if (mode_ == MixerMode::kDesaturate) return desaturate(wrench_cmd, out);
+    return clip(out);
+  }
+
+ private:
+  /// Eq. (37): each squared speed clipped on its own, then the root.
+  Status clip(MixerOutput<Scalar>& out) const noexcept {
+    using std::sqrt;
+    Status status = Status::kOk;
     for (int i = 0; i < 4; ++i) {
       Scalar w2 = out.omega_sq_cmd(i);
       // A huge but finite command can overflow in Eq. (36). +-Inf is still ordered, so Eq. (37)
@@ -170,13 +215,102 @@ class Mixer {
       }
       out.omega_rad_s(i) = value_of(w2) > 0.0 ? sqrt(w2) : Scalar(0);
     }
+    out.desaturated = out.any_saturated();
     out.wrench_achieved = wrench(out.omega_rad_s);
     return status;
   }
 
- private:
+  static Scalar min_of(const Scalar& a, const Scalar& b) noexcept {
+    return value_of(b) < value_of(a) ? b : a;
+  }
+  static Scalar max_of(const Scalar& a, const Scalar& b) noexcept {
+    return value_of(b) > value_of(a) ? b : a;
+  }
+
+  /// Narrows [lo, hi] to the factors beta with 0 <= r_i + beta c_i <= W for every rotor
+  /// (docs/envelope.md, step 1 and step 4).
+  void narrow(const Vec4<Scalar>& r, const Vec4<Scalar>& c, Scalar& lo, Scalar& hi) const noexcept {
+    const Scalar& W = omega_sq_max_;
+    for (int i = 0; i < 4; ++i) {
+      const double ci = value_of(c(i));
+      if (ci > 0.0) {
+        lo = max_of(lo, -r(i) / c(i));
+        hi = min_of(hi, (W - r(i)) / c(i));
+      } else if (ci < 0.0) {
+        lo = max_of(lo, (W - r(i)) / c(i));
+        hi = min_of(hi, -r(i) / c(i));
+      } else if (value_of(r(i)) < 0.0 || value_of(r(i)) > value_of(W)) {
+        hi = lo - Scalar(1);  // this rotor is out of range whatever the factor: empty
+      }
+    }
+  }
+
+  /// The priority desaturation of docs/envelope.md (MixerMode::kDesaturate). omega_sq_cmd holds
+  /// w_hat of Eq. (36). Bounded work: four passes over four rotors.
+  Status desaturate(const Vec4<Scalar>& wrench_cmd, MixerOutput<Scalar>& out) const noexcept {
+    using std::sqrt;
+    const Scalar& W = omega_sq_max_;
+    for (int i = 0; i < 4; ++i) {
+      const double w2 = value_of(out.omega_sq_cmd(i));
+      if (!(w2 > 0.0)) out.saturated_low |= std::uint8_t(1u << i);
+      if (w2 >= value_of(W)) out.saturated_high |= std::uint8_t(1u << i);
+    }
+    Vec4<Scalar> w = out.omega_sq_cmd;
+    if (out.any_saturated()) {
+      out.desaturated = true;
+      // The three parts of Eq. (36): roll/pitch, yaw and collective (c_T is the same for every
+      // rotor in both layouts: 1 / (4 b)).
+      const Vec4<Scalar> c_rp = M_inv_.col(0) * wrench_cmd(0) + M_inv_.col(1) * wrench_cmd(1);
+      const Vec4<Scalar> c_y = M_inv_.col(2) * wrench_cmd(2);
+      const Scalar q = M_inv_(0, 3);
+      const Scalar T = wrench_cmd(3);
+      // Step 1: roll/pitch and collective exact, the largest yaw factor in [0, 1] that fits.
+      Scalar lo(0), hi(1);
+      narrow(c_rp + Vec4<Scalar>::Constant(T * q), c_y, lo, hi);
+      Scalar alpha(1), T_new = T, beta(0);
+      if (value_of(lo) <= value_of(hi)) {
+        beta = hi;
+      } else {
+        // Step 2: roll/pitch scaled (direction kept) until its spread fits in [0, W].
+        const Scalar spread = c_rp.maxCoeff() - c_rp.minCoeff();
+        if (value_of(spread) > value_of(W)) alpha = W / spread;
+        const Vec4<Scalar> rp = c_rp * alpha;
+        // Step 3: the collective nearest the command that holds rp inside [0, W].
+        const Scalar t_lo = -rp.minCoeff() / q, t_hi = (W - rp.maxCoeff()) / q;
+        if (value_of(T_new) < value_of(t_lo)) T_new = t_lo;
+        if (value_of(T_new) > value_of(t_hi)) T_new = t_hi;
+        // Step 4: what room is left goes to yaw (beta = 0 always fits).
+        const Vec4<Scalar> r = rp + Vec4<Scalar>::Constant(T_new * q);
+        Scalar blo(0), bhi(1);
+        narrow(r, c_y, blo, bhi);
+        beta = value_of(bhi) > 0.0 ? bhi : Scalar(0);
+        w = r;
+      }
+      if (value_of(lo) <= value_of(hi)) w = c_rp + Vec4<Scalar>::Constant(T * q);
+      w += c_y * beta;
+      out.roll_pitch_scale = alpha;
+      out.yaw_scale = beta;
+      out.thrust_shift_N = T_new - T;
+    }
+    Status status = Status::kOk;
+    for (int i = 0; i < 4; ++i) {
+      Scalar w2 = w(i);
+      if (std::isnan(value_of(w2))) {  // Inf - Inf of an overflowing command
+        status = Status::kNonFiniteInput;
+        w2 = Scalar(0);
+      }
+      // Rounding only: the steps above put every rotor inside [0, W].
+      if (!(value_of(w2) > 0.0)) w2 = Scalar(0);
+      if (value_of(w2) > value_of(W)) w2 = W;
+      out.omega_rad_s(i) = value_of(w2) > 0.0 ? sqrt(w2) : Scalar(0);
+    }
+    out.wrench_achieved = wrench(out.omega_rad_s);
+    return status;
+  }
+
   QuadParams<Scalar> quad_;
   RotorLayout layout_;
+  MixerMode mode_ = MixerMode::kClip;
   Mat4<Scalar> M_;
   Mat4<Scalar> M_inv_;
   Scalar omega_sq_max_;

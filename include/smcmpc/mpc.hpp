@@ -89,10 +89,39 @@ class MpcData {
   /// One MPC step on the window `yr`: gradient (Eq. (61)), box QP (Eq. (62)), first move.
   /// Non-finite xi (kNonFiniteInput) or yr (kTrajectoryNonFinite) hold the last applied u. A QP
   /// that stops at its iteration cap (kQpMaxIterations) still gives its best feasible iterate.
-  /// `u` is always finite and inside [u_l, u_m]. No allocation; O(N^3) only on the first step
+  /// `u` is always finite and inside [u_l, u_m] (or set_input_bounds()'s box). No allocation;
+  /// O(N^3) only on the first step
   /// after the model was rebuilt (the refactorisation).
   Status step(const Model& model, const Xi& xi, const ReferenceWindow& yr, Input& u) noexcept {
     return solve(model, xi, yr, u);
+  }
+
+  /// Replaces the box of Eq. (62) for the following steps by lo <= u(k+i) <= hi (per axis,
+  /// the same for every step of the horizon): the envelope bounds of docs/envelope.md. The QP
+  /// takes new bounds on every solve at no extra cost (no refactorisation). NaN/Inf:
+  /// kNonFiniteInput, lo > hi: kQpInfeasibleBounds; either way the bounds in force are kept.
+  Status set_input_bounds(const Input& lo, const Input& hi) noexcept {
+    if (!all_finite(lo) || !all_finite(hi)) return Status::kNonFiniteInput;
+    for (int i = 0; i < kNu; ++i) {
+      if (!(value_of(lo(i)) <= value_of(hi(i)))) return Status::kQpInfeasibleBounds;
+    }
+    for (int j = 0; j < N; ++j) {
+      lower_.template segment<kNu>(kNu * j) = lo;
+      upper_.template segment<kNu>(kNu * j) = hi;
+    }
+    custom_bounds_ = true;
+    return Status::kOk;
+  }
+  /// Back to the model's box of Eq. (62) (u_min, u_max of MpcSettings).
+  void clear_input_bounds() noexcept { custom_bounds_ = false; }
+  /// True while set_input_bounds() replaces the model's box.
+  bool has_input_bounds() const noexcept { return custom_bounds_; }
+  /// The bounds of u(k) in force on `model` (set_input_bounds() or the model's box).
+  Input input_lower(const Model& model) const noexcept {
+    return (custom_bounds_ ? lower_ : model.lower_bounds()).template head<kNu>();
+  }
+  Input input_upper(const Model& model) const noexcept {
+    return (custom_bounds_ ? upper_ : model.upper_bounds()).template head<kNu>();
   }
 
   /// Forgets the warm start and the last move (u = 0); keeps the reference.
@@ -146,8 +175,9 @@ class MpcData {
     }
     model.gradient(xi, yr, grad_);  // Eq. (61), linear term
     if (model.options().shift_warm_start) shift_active_set();
-    const typename Qp::Result r =
-        qp_.solve(grad_, model.lower_bounds(), model.upper_bounds(), U_);  // Eq. (62)
+    const InputSeq& lower = custom_bounds_ ? lower_ : model.lower_bounds();
+    const InputSeq& upper = custom_bounds_ ? upper_ : model.upper_bounds();
+    const typename Qp::Result r = qp_.solve(grad_, lower, upper, U_);  // Eq. (62)
     qp_iterations_ = r.iterations;
     kkt_residual_ = r.kkt_residual;
     if (r.status != Status::kOk && r.status != Status::kQpMaxIterations) {
@@ -155,12 +185,10 @@ class MpcData {
       u = u_last_;
       return r.status;
     }
-    const Scalar& lo = model.settings().u_min;
-    const Scalar& hi = model.settings().u_max;
     for (int i = 0; i < kNu; ++i) {  // the solver guarantees the box; keep it exact anyway
       Scalar v = U_(i);
-      if (value_of(v) < value_of(lo)) v = lo;
-      if (value_of(v) > value_of(hi)) v = hi;
+      if (value_of(v) < value_of(lower(i))) v = lower(i);
+      if (value_of(v) > value_of(upper(i))) v = upper(i);
       u(i) = v;
     }
     u_last_ = u;
@@ -182,6 +210,9 @@ class MpcData {
   Input u_last_ = Input::Zero();
   ReferenceWindow reference_ = ReferenceWindow::Zero(), scratch_ = ReferenceWindow::Zero();
   bool has_reference_ = false;
+  /// set_input_bounds(): the box over the horizon in place of the model's (custom_bounds_).
+  InputSeq lower_ = InputSeq::Zero(), upper_ = InputSeq::Zero();
+  bool custom_bounds_ = false;
   int qp_iterations_ = 0;
   Scalar kkt_residual_ = Scalar(0);
 };
@@ -275,7 +306,18 @@ class Mpc {
     return model_.update_thrust(achieved_thrust_N);
   }
 
-  /// Forgets the warm start and the last move (u = 0); keeps model and reference.
+  /// Replaces the box of Eq. (62) by lo <= u <= hi for the following steps (MpcData::
+  /// set_input_bounds: kNonFiniteInput / kQpInfeasibleBounds keep the bounds in force).
+  Status set_input_bounds(const Input& lo, const Input& hi) noexcept {
+    return data_.set_input_bounds(lo, hi);
+  }
+  /// Back to the box of Eq. (62).
+  void clear_input_bounds() noexcept { data_.clear_input_bounds(); }
+  /// The bounds of u(k) in force.
+  Input input_lower() const noexcept { return data_.input_lower(model_); }
+  Input input_upper() const noexcept { return data_.input_upper(model_); }
+
+  /// Forgets the warm start and the last move (u = 0); keeps model, reference and bounds.
   void reset() noexcept { data_.reset(); }
 
   // ---------------------------------------------------------------- inspection
