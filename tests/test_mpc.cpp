@@ -371,6 +371,54 @@ TEST(MpcConstraints, EveryAppliedInputStaysInTheBox) {
   EXPECT_GT(active, 1000) << "the test must exercise active bounds";
 }
 
+// set_input_bounds (the envelope of docs/envelope.md): the applied move and the whole plan stay
+// in the new box, which can be asymmetric and differ per axis; bad bounds are refused and the
+// bounds in force kept; clear_input_bounds() returns to Eq. (62). Against an independent check:
+// with a box wide enough never to bind, the move equals the unconstrained (LQR) one.
+TEST(MpcConstraints, SetInputBoundsReplacesTheBox) {
+  Mpc<double> mpc(QuadParams<double>::paper(), paper_settings());
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> d(-1, 1);
+  const Eigen::Vector2d lo(-0.5, -0.05), hi(0.3, 0.6);
+  ASSERT_EQ(mpc.set_input_bounds(lo, hi), Status::kOk);
+  EXPECT_TRUE(mpc.data().has_input_bounds());
+  EXPECT_EQ(mpc.input_lower(), lo);
+  EXPECT_EQ(mpc.input_upper(), hi);
+  int at_new = 0;
+  for (int k = 0; k < 500; ++k) {
+    const Eigen::Vector4d xi = 5.0 * Eigen::Vector4d(d(rng), d(rng), d(rng), d(rng));
+    Mpc<double>::ReferenceWindow w = Mpc<double>::ReferenceWindow::Zero();
+    Eigen::Vector2d u;
+    ASSERT_EQ(mpc.step(xi, w, u), Status::kOk);
+    for (int i = 0; i < 10; ++i) {
+      ASSERT_GE(mpc.solution()(2 * i), lo(0));
+      ASSERT_LE(mpc.solution()(2 * i), hi(0));
+      ASSERT_GE(mpc.solution()(2 * i + 1), lo(1));
+      ASSERT_LE(mpc.solution()(2 * i + 1), hi(1));
+    }
+    at_new += u(0) == lo(0) || u(0) == hi(0) || u(1) == lo(1) || u(1) == hi(1);
+  }
+  EXPECT_GT(at_new, 100);
+  // Refused: the bounds in force stay.
+  EXPECT_EQ(mpc.set_input_bounds(Eigen::Vector2d(0.1, 0), Eigen::Vector2d(0.0, 1)),
+            Status::kQpInfeasibleBounds);
+  EXPECT_EQ(mpc.set_input_bounds(Eigen::Vector2d(std::nan(""), 0), hi), Status::kNonFiniteInput);
+  EXPECT_EQ(mpc.input_lower(), lo);
+  // A box that never binds gives the unconstrained move -K xi (the DARE gain, Eq. (60)).
+  ASSERT_EQ(mpc.set_input_bounds(Eigen::Vector2d::Constant(-1e6), Eigen::Vector2d::Constant(1e6)),
+            Status::kOk);
+  const Eigen::Vector4d xi(0.3, -0.2, 0.1, 0.4);
+  Eigen::Vector2d u;
+  ASSERT_EQ(mpc.step(xi, Mpc<double>::ReferenceWindow::Zero(), u), Status::kOk);
+  EXPECT_LT((u + mpc.lqr_gain() * xi).norm(), 1e-8 * (1 + u.norm()));
+  EXPECT_GT(u.cwiseAbs().maxCoeff(), 0.2);
+  mpc.clear_input_bounds();
+  EXPECT_FALSE(mpc.data().has_input_bounds());
+  ASSERT_EQ(mpc.step(xi, Mpc<double>::ReferenceWindow::Zero(), u), Status::kOk);
+  EXPECT_LE(u.cwiseAbs().maxCoeff(), 0.2);
+  EXPECT_EQ(mpc.input_upper()(1), 0.2);
+}
+
 // ---------------------------------------------------------------- reference window, E11
 
 TEST(MpcReference, WindowSamplesPositionAndVelocityAtTPlusIDt) {
