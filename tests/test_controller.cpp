@@ -720,4 +720,95 @@ TEST(ControllerConfig, HorizonZeroMeansTheTemplateN) {
   EXPECT_EQ(ctrl.mpc().settings().horizon, 10);
 }
 
+// ---------------------------------------------------------------- the envelope (issue 15)
+
+// A 1 m step flown by agile(): the move lies inside the envelope's box (not the paper's 0.2),
+// which replaces the MPC's bounds each outer step; envelope_limited says when the move is on
+// its bound and is held between outer steps; the tilt bound is reported.
+TEST(ControllerEnvelope, AgileStepUsesTheEnvelopeAndFlagsItsBound) {
+  const auto cfg = ControllerConfig<double>::agile();
+  Controller<double> ctrl(cfg);
+  SetPoint<double> target(1.0, 0.0, 0.0);
+  QuadDynamics<double> plant(cfg.quad);
+  State<double> x = at(0, 0, 0);
+  ControllerOutput<double> out;
+  int limited = 0, outer = 0;
+  bool held = true, prev = false;
+  double max_u = 0.0;
+  for (int k = 0; k < 3000; ++k) {
+    ASSERT_EQ(ctrl.step(k * 1e-3, x, target, out), Status::kOk) << k;
+    if (out.outer_updated) {
+      ++outer;
+      limited += out.envelope_limited;
+      prev = out.envelope_limited;
+      const Eigen::Vector2d lo = ctrl.mpc().input_lower(), hi = ctrl.mpc().input_upper();
+      EXPECT_TRUE(ctrl.mpc().data().has_input_bounds());
+      EXPECT_EQ(hi(0), ctrl.hold().envelope.half_width(0));
+      EXPECT_EQ(lo(1), -ctrl.hold().envelope.half_width(1));
+      EXPECT_LT(hi.squaredNorm(), 1.0);  // inside the disc of Eq. (40)
+      EXPECT_GE(out.u_xy(0), lo(0));
+      EXPECT_LE(out.u_xy(0), hi(0));
+      EXPECT_EQ(out.tilt_bound_rad, ctrl.hold().envelope.tilt_bound_rad);
+    } else {
+      held = held && out.envelope_limited == prev;
+    }
+    max_u = std::max(max_u, std::abs(out.u_xy(0)));
+    for (int j = 0; j < 4; ++j) x = rk4(plant, x, out.omega_rad_s, 1e-3 / 4);
+  }
+  EXPECT_TRUE(held);
+  EXPECT_GT(max_u, 0.3) << "the envelope allows more than the paper's 0.2";
+  EXPECT_GT(limited, 3) << "a 1 m step starts on the bound";
+  EXPECT_LT(limited, outer / 2);
+  EXPECT_LT(std::abs(x(si::kX) - 1.0), 0.02);
+}
+
+// The paper's box: envelope_limited is set exactly when the move is at +-u_max, and the bounds
+// in force are the box of Eq. (62).
+TEST(ControllerEnvelope, DigitalFlagsThePapersBox) {
+  const auto cfg = ControllerConfig<double>::digital();
+  Controller<double> ctrl(cfg);
+  SetPoint<double> target(1.0, 0.0, 0.0);
+  QuadDynamics<double> plant(cfg.quad);
+  State<double> x = at(0, 0, 0);
+  ControllerOutput<double> out;
+  int limited = 0;
+  for (int k = 0; k < 2000; ++k) {
+    ASSERT_EQ(ctrl.step(k * 1e-3, x, target, out), Status::kOk);
+    if (out.outer_updated) {
+      const bool at_box =
+          std::abs(out.u_xy(0)) >= 0.2 - 1e-9 || std::abs(out.u_xy(1)) >= 0.2 - 1e-9;
+      EXPECT_EQ(out.envelope_limited, at_box) << k;
+      limited += out.envelope_limited;
+    }
+    for (int j = 0; j < 4; ++j) x = rk4(plant, x, out.omega_rad_s, 1e-3 / 4);
+  }
+  EXPECT_GT(limited, 10);
+  EXPECT_FALSE(ctrl.mpc().data().has_input_bounds());
+  EXPECT_EQ(ctrl.mpc().input_upper()(0), 0.2);
+  EXPECT_NEAR(out.tilt_bound_rad, std::asin(0.2 * std::sqrt(2.0)), 1e-12);
+}
+
+// The controller's mixer follows mixer_mode, and mixer_desaturated is the mixer's flag.
+TEST(ControllerEnvelope, MixerModeSelectsTheDesaturatingMixer) {
+  auto cfg = ControllerConfig<double>::digital();
+  cfg.mixer_mode = smcmpc::MixerMode::kDesaturate;
+  Controller<double> ctrl(cfg);
+  EXPECT_EQ(ctrl.mixer().mode(), smcmpc::MixerMode::kDesaturate);
+  // A yawed start far from the yaw reference: the yaw torque saturates the rotors at once.
+  State<double> x = at(0, 0, 0);
+  x(si::kPsi) = 2.5;
+  SetPoint<double> target(0.0, 0.0, 0.0);
+  ControllerOutput<double> out;
+  ASSERT_EQ(ctrl.step(0.0, x, target, out), Status::kOk);
+  EXPECT_TRUE(out.mixer_desaturated);
+  // thrust and roll/pitch kept whole, yaw reduced with its sign
+  EXPECT_NEAR(out.wrench_achieved(3), out.wrench_cmd(3), 1e-9);
+  EXPECT_NEAR(out.wrench_achieved(0), out.wrench_cmd(0), 1e-12);
+  EXPECT_LT(std::abs(out.wrench_achieved(2)), std::abs(out.wrench_cmd(2)));
+  EXPECT_GT(out.wrench_achieved(2) * out.wrench_cmd(2), 0.0);
+  ControllerConfig<double> bad = cfg;
+  bad.mixer_mode = static_cast<smcmpc::MixerMode>(3);
+  EXPECT_TRUE(has_field(Controller<double>::check(bad), "controller.mixer_mode"));
+}
+
 }  // namespace
