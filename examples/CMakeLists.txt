@@ -40,6 +40,15 @@ add_executable(smcmpc-fly smcmpc_fly.cpp)
 target_link_libraries(smcmpc-fly PRIVATE smcmpc::fly_cli)
 smcmpc_internal_target(smcmpc-fly)
 
+# Monte Carlo sweeps of a scenario file (src/sim/sweep.hpp): threads, shards (Slurm arrays),
+# resume, merge. merge runs plot_sweep.py with Debian's python3 when matplotlib is there.
+add_executable(smcmpc-sweep smcmpc_sweep.cpp)
+target_link_libraries(smcmpc-sweep PRIVATE smcmpc::fly_cli)
+target_compile_definitions(smcmpc-sweep PRIVATE
+    SMCMPC_PLOT_SWEEP_PY="${CMAKE_CURRENT_SOURCE_DIR}/plot_sweep.py"
+    SMCMPC_PYTHON3_EXE="$<IF:$<BOOL:${SMCMPC_PYTHON3}>,${SMCMPC_PYTHON3},python3>")
+smcmpc_internal_target(smcmpc-sweep)
+
 add_executable(smcmpc-hover 02_hover.cpp)
 target_link_libraries(smcmpc-hover PRIVATE smcmpc::sim)
 smcmpc_internal_target(smcmpc-hover)

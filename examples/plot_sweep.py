@@ -93,11 +93,25 @@ def main():
             ax.set_visible(False)
         return fig, list(axes.flat)
 
+    def clip_top(values):
+        # The axis ends above the 99th percentile: a few diverged runs (|error| up to the
+        # divergence limit) would flatten every other point; they are drawn at the top edge.
+        v = sorted(x for x in values if math.isfinite(x))
+        if not v:
+            return float("inf")
+        hi = v[min(len(v) - 1, int(0.99 * len(v)))]
+        lo = v[0]
+        top = hi + 0.25 * (hi - lo) if hi > lo else hi + 1e-12 + abs(hi) * 0.1
+        return top if v[-1] > top else float("inf")
+
     fig, axes = grid(len(metrics))
     for ax, m in zip(axes, metrics):
         v = [x for x in floats(cols[m]) if math.isfinite(x)]
-        ax.hist(v, bins=40, color="tab:blue")
-        ax.set_title(m, fontsize=9)
+        top = clip_top(v)
+        beyond = sum(1 for x in v if x > top)
+        ax.hist([min(x, top) for x in v], bins=40, color="tab:blue")
+        ax.set_title(m + (" (%d beyond, at the right edge)" % beyond if beyond else ""),
+                     fontsize=8)
         ax.tick_params(labelsize=7)
         if m == "position_error_rms_m":
             ax.axvline(bound, color="tab:red", lw=1)
@@ -110,6 +124,8 @@ def main():
 
     for m in metrics if params else []:
         y = floats(cols[m])
+        top = clip_top(y)
+        y = [min(b, top) if math.isfinite(b) else b for b in y]
         fig, axes = grid(len(params))
         for ax, p in zip(axes, params):
             x = floats(cols[p])
@@ -121,7 +137,7 @@ def main():
             if bad_x:
                 ax.scatter(bad_x, bad_y, s=8, color="tab:red", label="failed")
             ax.set_xlabel(p, fontsize=8)
-            ax.set_ylabel(m, fontsize=8)
+            ax.set_ylabel(m + (" (clipped)" if math.isfinite(top) else ""), fontsize=8)
             ax.tick_params(labelsize=7)
         fig.suptitle(title, fontsize=9)
         fig.tight_layout()
