@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <utility>
@@ -506,6 +507,55 @@ TEST(VehicleClosedLoop, ThePlantNotTheModelCarriesTheMassChange) {
   // simulate() without a vehicle flies the model: ideal(cfg.quad) of the model-changed config.
   const RunResult model_default = simulate(model_cfg, traj, none, s);
   EXPECT_NE(model_default.iae[2], model_changed.iae[2]);
+}
+
+TEST(VehicleRotors, TheFrameIsTheControllersUnlessSet) {
+  // The vehicle's mixer matrix (Eq. (17)) is the X frame's when the controller mixes for X.
+  const NoDisturbance<double> none;
+  const VehicleParams p;
+  Vehicle vx(p, none, kTick_s, RotorLayout::kX), vp(p, none, kTick_s, RotorLayout::kPlus);
+  VehicleParams forced = p;
+  forced.rotor_layout = RotorLayout::kPlus;
+  Vehicle vf(forced, none, kTick_s, RotorLayout::kX);
+  const Vec4<double> w(500, 520, 480, 510);
+  StateD dx, dp, df;
+  for (Vehicle* v : {&vx, &vp, &vf}) {
+    v->reset(StateD::Zero());
+    (void)v->begin_tick(0, StateD::Zero());
+    v->command(w);
+  }
+  vx.rhs(0.0, StateD::Zero(), dx);
+  vp.rhs(0.0, StateD::Zero(), dp);
+  vf.rhs(0.0, StateD::Zero(), df);
+  const QuadDynamics<double> dyn(p.quad);
+  const Mixer<double> mx(p.quad, RotorLayout::kX);
+  const StateD want = dyn.derivative_wrench(
+      StateD::Zero(), mx.wrench(w), Mixer<double>::gyro_omega(w), DisturbanceAccel<double>::Zero());
+  EXPECT_EQ(dx, want);
+  EXPECT_EQ(dp, dyn.derivative(StateD::Zero(), w, DisturbanceAccel<double>::Zero()));
+  EXPECT_EQ(df, dp);
+  EXPECT_GT(std::abs(dx(state_index::kPhid) - dp(state_index::kPhid)), 1.0);
+}
+
+TEST(VehicleClosedLoop, AnXFrameControllerFliesAnXFrameVehicle) {
+  // Bug fix: the plant was always the + frame (QuadDynamics' own mixer), so a controller mixing
+  // for an X frame flew a vehicle of the other frame. Now the vehicle takes the controller's
+  // frame unless VehicleParams::rotor_layout says otherwise: the default run is the explicit X
+  // vehicle's, bit for bit, and not the + vehicle's.
+  FlightSetup x = make_setup(Preset::kDigital);
+  x.cfg.rotor_layout = RotorLayout::kX;
+  const HelixTrajectory<double> traj;
+  const NoDisturbance<double> none;
+  const SimSettings s = short_run(0.2);
+  VehicleParams vx = VehicleParams::ideal(x.cfg.quad), vp = vx;
+  vx.rotor_layout = RotorLayout::kX;
+  vp.rotor_layout = RotorLayout::kPlus;
+  const RunResult def = simulate(x.cfg, traj, none, s);
+  const RunResult rx = simulate(x.cfg, vx, traj, none, s);
+  const RunResult rp = simulate(x.cfg, vp, traj, none, s);
+  ASSERT_TRUE(def.ok && rx.ok && rp.ok);
+  EXPECT_EQ(def.final_state, rx.final_state);
+  EXPECT_NE(def.final_state, rp.final_state);
 }
 
 /// The scheduler as it was before the vehicle existed (sampled mode, RK4, no jumps in the

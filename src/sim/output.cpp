@@ -225,7 +225,10 @@ nlohmann::json vehicle_json(const VehicleParams& v) {
            {{"constant_m_s2", vec3(v.wind.constant_m_s2)},
             {"gust_sigma_m_s2", vec3(v.wind.gust_sigma_m_s2)},
             {"gust_time_constant_s", v.wind.gust_time_constant_s}}},
-          {"seed", v.seed}};
+          {"seed", v.seed},
+          {"rotor_layout", !v.rotor_layout                      ? "controller"
+                           : *v.rotor_layout == RotorLayout::kX ? "x"
+                                                                : "plus"}};
 }
 
 void write_summary_json(const std::string& path, const RunInfo& info, const RunResult& r) {

@@ -141,7 +141,7 @@ RunResult simulate(const ControllerConfigD& cfg, const VehicleParams& vehicle,
 
   TickSchedule schedule(rate_hz, ratio, settings.duration_s, traj, dist);  // duration checked
   const double T = schedule.tick_s();
-  Vehicle plant(vehicle, dist, T);
+  Vehicle plant(vehicle, dist, T, cfg.rotor_layout);  // the controller's frame unless set
   ContinuousInner inner_src(ctrl, traj);
   if (continuous) plant.set_command_source(&inner_src);
   auto integ = make_integrator(settings.integrator, plant);

@@ -43,6 +43,9 @@ ConfigIssues VehicleParams::check(const std::string& prefix) const {
                        "] (the delay line's fixed capacity, in inner ticks)"});
   }
   add(wind.check(prefix + ".wind"));
+  if (rotor_layout && *rotor_layout != RotorLayout::kPlus && *rotor_layout != RotorLayout::kX) {
+    out.push_back({prefix + ".rotor_layout", double(*rotor_layout), "unknown RotorLayout"});
+  }
   return out;
 }
 
@@ -53,9 +56,11 @@ const VehicleParams& validated(const VehicleParams& p) {
 }
 }  // namespace
 
-Vehicle::Vehicle(const VehicleParams& params, const DisturbanceProfile<double>& dist, double tick_s)
+Vehicle::Vehicle(const VehicleParams& params, const DisturbanceProfile<double>& dist, double tick_s,
+                 RotorLayout controller_layout)
     : p_(validated(params)),
       dyn_(p_.quad),
+      frame_(p_.quad, p_.rotor_layout.value_or(controller_layout)),
       dist_(dist),
       tick_s_(tick_s),
       noise_rng_(p_.seed, RandomStream::kSensorNoise),
@@ -171,14 +176,14 @@ void Vehicle::rhs(double t, const StateD& x, StateD& dx) noexcept {
     // Continuous inner loop: SMC + mixer at the current state, MPC references held.
     const Vec4<double>& w = source_->rotor_command(t, x);
     if (p_.rotor_speed_max_rad_s > 0.0) {
-      dx = dyn_.derivative(x, w.cwiseMax(0.0).cwiseMin(p_.rotor_speed_max_rad_s), d);
+      dx = derivative(x, w.cwiseMax(0.0).cwiseMin(p_.rotor_speed_max_rad_s), d);
     } else {
-      dx = dyn_.derivative(x, w, d);
+      dx = derivative(x, w, d);
     }
   } else if (has_lag_) {
-    dx = dyn_.derivative(x, rotor_speeds(t), d);
+    dx = derivative(x, rotor_speeds(t), d);
   } else {
-    dx = dyn_.derivative(x, omega_cmd_, d);  // ZOH rotor speeds
+    dx = derivative(x, omega_cmd_, d);  // ZOH rotor speeds
   }
 }
 

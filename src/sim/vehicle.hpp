@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "smcmpc/config_error.hpp"
 #include "smcmpc/disturbance.hpp"
 #include "smcmpc/dynamics.hpp"
+#include "smcmpc/mixer.hpp"
 #include "smcmpc/params.hpp"
 #include "smcmpc/sensor_noise.hpp"
 #include "smcmpc/types.hpp"
@@ -57,6 +59,9 @@ struct VehicleParams {
   /// Every random input of the run (sensor noise, gusts) derives from it: a run is a pure
   /// function of (configuration, seed). Independent streams per input (src/sim/random.hpp).
   std::uint64_t seed = 1;
+  /// The true frame's rotor layout (Eq. (17) for +, its turned form for X). Empty: the
+  /// controller's own (ControllerConfig::rotor_layout), as a vehicle built for its controller.
+  std::optional<RotorLayout> rotor_layout{};
 
   /// Capacity of the delay line (fixed at compile time: no allocation in the loop).
   static constexpr int kMaxDelayTicks = 1000;
@@ -94,8 +99,10 @@ class RotorCommandSource {
 class Vehicle final : public OdeSystem {
  public:
   /// Validates `params` (throws ConfigError naming `plant.<field>`). `tick_s` = 1 / inner rate
-  /// [s]. `dist` must outlive the vehicle.
-  Vehicle(const VehicleParams& params, const DisturbanceProfile<double>& dist, double tick_s);
+  /// [s]. `dist` must outlive the vehicle. `controller_layout` is the frame when
+  /// params.rotor_layout is empty (simulate() passes cfg.rotor_layout).
+  Vehicle(const VehicleParams& params, const DisturbanceProfile<double>& dist, double tick_s,
+          RotorLayout controller_layout = RotorLayout::kPlus);
 
   /// Back to tick 0 at the state x0: the delay line holds x0 (before the run has
   /// measurement_delay_ticks ticks the controller sees x0), the rotors wait for their first
@@ -146,9 +153,15 @@ class Vehicle final : public OdeSystem {
 
  private:
   Vec4<double> clip(const Vec4<double>& w) noexcept;
+  /// Eqs. (1)-(16) of the true airframe through the true frame's mixer matrix.
+  StateD derivative(const StateD& x, const Vec4<double>& w,
+                    const DisturbanceAccel<double>& d) const noexcept {
+    return dyn_.derivative_wrench(x, frame_.wrench(w), Mixer<double>::gyro_omega(w), d);
+  }
 
   VehicleParams p_;
   QuadDynamics<double> dyn_;
+  Mixer<double> frame_;  ///< the true frame's Eq. (17) (only its wrench() is used)
   const DisturbanceProfile<double>& dist_;
   double tick_s_;
   double rotor_decay_ = 0.0;  ///< exp(-T / tau): the lag over one tick
