@@ -3,7 +3,9 @@
 /// and the SMC see it: a discrete first-order filter per state group at the inner rate,
 /// y_k = y_{k-1} + a (x_k - y_{k-1}), a = 1 - exp(-2 pi f_c T). A cut-off of 0 leaves that group
 /// unfiltered (the default: every group off, the paper's controller). Yaw is filtered on the
-/// wrapped difference, so the filter does not jump at the +-pi seam. Only step() filters: the
+/// wrapped difference, so the filter does not jump at the +-pi seam. The vertical channel (z,
+/// z_dot) may have cut-offs of its own (z_cutoff_hz, z_dot_cutoff_hz; < 0: as the group), since
+/// it feeds only the altitude law while x, y and their rates feed the MPC. Only step() filters: the
 /// continuous-mode inner() (evaluated inside an ODE right-hand side) sees the true state.
 #pragma once
 
@@ -24,10 +26,23 @@ struct MeasurementFilterOptions {
   Scalar velocity_cutoff_hz = Scalar(0);  ///< x_dot, y_dot, z_dot; 0: off
   Scalar angle_cutoff_hz = Scalar(0);     ///< phi, theta, psi; 0: off
   Scalar rate_cutoff_hz = Scalar(0);      ///< phi_dot, theta_dot, psi_dot; 0: off
+  Scalar z_cutoff_hz = Scalar(-1);        ///< z alone; < 0: as position_cutoff_hz; 0: off
+  Scalar z_dot_cutoff_hz = Scalar(-1);    ///< z_dot alone; < 0: as velocity_cutoff_hz; 0: off
+
+  /// The cut-off [Hz] that applies to state entry i (0: off).
+  Scalar cutoff_of(int i) const noexcept {
+    using namespace state_index;
+    if (i == kZ && value_of(z_cutoff_hz) >= 0.0) return z_cutoff_hz;
+    if (i == kZd && value_of(z_dot_cutoff_hz) >= 0.0) return z_dot_cutoff_hz;
+    const Scalar f[4] = {position_cutoff_hz, angle_cutoff_hz, velocity_cutoff_hz, rate_cutoff_hz};
+    return f[i / 3];  // in state-group order: pos, angles, vel, rates
+  }
 
   bool enabled() const noexcept {
-    return value_of(position_cutoff_hz) > 0.0 || value_of(velocity_cutoff_hz) > 0.0 ||
-           value_of(angle_cutoff_hz) > 0.0 || value_of(rate_cutoff_hz) > 0.0;
+    for (int i = 0; i < 12; ++i) {
+      if (value_of(cutoff_of(i)) > 0.0) return true;
+    }
+    return false;
   }
 
   ConfigIssues check(const std::string& prefix = "measurement_filter") const {
@@ -36,6 +51,8 @@ struct MeasurementFilterOptions {
     detail::check_nonnegative(out, prefix + ".velocity_cutoff_hz", velocity_cutoff_hz);
     detail::check_nonnegative(out, prefix + ".angle_cutoff_hz", angle_cutoff_hz);
     detail::check_nonnegative(out, prefix + ".rate_cutoff_hz", rate_cutoff_hz);
+    detail::check_finite(out, prefix + ".z_cutoff_hz", z_cutoff_hz);
+    detail::check_finite(out, prefix + ".z_dot_cutoff_hz", z_dot_cutoff_hz);
     return out;
   }
 };
@@ -46,15 +63,17 @@ class MeasurementFilter {
   MeasurementFilter() = default;
   /// Gains for sample period `period_s` [s] (options already checked).
   MeasurementFilter(const MeasurementFilterOptions<Scalar>& o, const Scalar& period_s) {
-    const Scalar f[4] = {o.position_cutoff_hz, o.angle_cutoff_hz, o.velocity_cutoff_hz,
-                         o.rate_cutoff_hz};  // in state-group order: pos, angles, vel, rates
-    for (int g = 0; g < 4; ++g) {
+    for (int i = 0; i < 12; ++i) {
       using std::exp;
-      gain_[g] = value_of(f[g]) > 0.0 ? Scalar(1) - exp(Scalar(-2 * EIGEN_PI) * f[g] * period_s)
-                                      : Scalar(1);
-      if (value_of(f[g]) > 0.0) enabled_ = true;
+      const Scalar f = o.cutoff_of(i);
+      gain_[i] =
+          value_of(f) > 0.0 ? Scalar(1) - exp(Scalar(-2 * EIGEN_PI) * f * period_s) : Scalar(1);
+      if (value_of(f) > 0.0) enabled_ = true;
     }
   }
+
+  /// The gain a of state entry i (1: unfiltered).
+  const Scalar& gain(int i) const noexcept { return gain_[i]; }
 
   bool enabled() const noexcept { return enabled_; }
   void reset() noexcept { primed_ = false; }
@@ -67,18 +86,17 @@ class MeasurementFilter {
       primed_ = true;
       return y_;
     }
-    for (int g = 0; g < 4; ++g) {
-      for (int i = 3 * g; i < 3 * g + 3; ++i) {
-        const Scalar d = (i == state_index::kPsi) ? wrap_pi<Scalar>(x(i) - y_(i)) : x(i) - y_(i);
-        y_(i) += gain_[g] * d;
-      }
+    for (int i = 0; i < 12; ++i) {
+      const Scalar d = (i == state_index::kPsi) ? wrap_pi<Scalar>(x(i) - y_(i)) : x(i) - y_(i);
+      y_(i) += gain_[i] * d;
     }
     y_(state_index::kPsi) = wrap_pi<Scalar>(y_(state_index::kPsi));
     return y_;
   }
 
  private:
-  Scalar gain_[4] = {Scalar(1), Scalar(1), Scalar(1), Scalar(1)};
+  Scalar gain_[12] = {Scalar(1), Scalar(1), Scalar(1), Scalar(1), Scalar(1), Scalar(1),
+                      Scalar(1), Scalar(1), Scalar(1), Scalar(1), Scalar(1), Scalar(1)};
   bool enabled_ = false;
   bool primed_ = false;
   State<Scalar> y_ = State<Scalar>::Zero();

@@ -10,6 +10,7 @@
 
 #include "smcmpc/config_error.hpp"
 #include "smcmpc/detail/checks.hpp"
+#include "smcmpc/measurement_filter.hpp"
 #include "smcmpc/types.hpp"
 
 namespace smcmpc {
@@ -83,6 +84,15 @@ struct SmcOptions {
   Scalar min_tilt_cos = Scalar(0.1);
   /// Thrust bound [N] applied under the tilt guard; 0 selects 4 b w_max^2 = 2 m g (ERRATA E8).
   Scalar max_thrust_N = Scalar(0);
+  /// Upper bound on each axis' band slope sigma (the slope of k sgn(s) at s = 0) [1/s]: roll,
+  /// pitch, yaw, altitude; 0: none (the default). Applied the way band_sizing says, with or
+  /// without a period, on top of the period's bound. The noise-aware design sets it
+  /// (noise_design.hpp, docs/smc.md Sec. 8). Needs kArctan or kSaturation.
+  Vec4<Scalar> band_slope_max_1_s = Vec4<Scalar>::Zero();
+  /// The low-pass filter the state passes through before the law sees it (a copy of
+  /// ControllerConfig::measurement_filter; off by default). Only the sampled-data check reads
+  /// it: with a sampled law it checks the loop with the filter's lag in it (docs/smc.md Sec. 8).
+  MeasurementFilterOptions<Scalar> input_filter{};
 
   /// The paper: Eq. (35) with gains.mu, evaluated in continuous time.
   static SmcOptions paper() { return SmcOptions{}; }
@@ -133,6 +143,18 @@ struct SmcOptions {
     if (input_delay_ticks != 0 && input_delay_ticks != 1) {
       out.push_back({prefix + ".input_delay_ticks", double(input_delay_ticks), "must be 0 or 1"});
     }
+    bool any_slope_max = false;
+    for (int i = 0; i < 4; ++i) {
+      const std::string f = prefix + ".band_slope_max_1_s[" + std::to_string(i) + "]";
+      detail::check_nonnegative(out, f, band_slope_max_1_s(i));
+      if (value_of(band_slope_max_1_s(i)) > 0.0) any_slope_max = true;
+    }
+    if (any_slope_max && sign_mode == SignMode::kSign) {
+      out.push_back({prefix + ".band_slope_max_1_s", 1.0,
+                     "needs sign_mode arctan or saturation (the plain sign has no band)"});
+    }
+    ConfigIssues f = input_filter.check(prefix + ".input_filter");
+    out.insert(out.end(), f.begin(), f.end());
     return out;
   }
 };

@@ -26,6 +26,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <complex>
+#include <initializer_list>
 #include <limits>
 #include <string>
 
@@ -52,8 +54,11 @@ struct SmcAxisStability {
   double mu_max_stable = 0;     ///< largest mu with T (lambda + 2 k mu / pi) < 2 at this T
   double rate_min_stable_hz = 0;    ///< lowest rate 1/T with T (lambda + sigma) < 2 at this sigma
   double paper_band_slope_1_s = 0;  ///< 2 k mu_requested / pi [1/s], the unsized slope
-  bool capped = false;              ///< sigma was lowered to fit the period
-  bool stable = true;               ///< T (lambda + sigma) < 2 (always true in continuous time)
+  bool capped = false;              ///< sigma was lowered (to fit the period or an explicit bound)
+  /// The axis is measured through SmcOptions::input_filter: the largest 1 / (2 pi f_c) of its two
+  /// filters [s] (0: unfiltered); the check then includes the filter's states (docs/smc.md).
+  double filter_lag_s = 0;
+  bool stable = true;  ///< T (lambda + sigma) < 2 (always true in continuous time)
 };
 
 /// Sampled-data stability of the whole inner loop.
@@ -148,6 +153,166 @@ inline double sampled_spectral_radius(int delay, double T, double lambda, double
   return poly_root_radius(sampled_char_poly(delay, T, lambda, sigma));
 }
 
+/// A real polynomial c[0] + c[1] z + ... + c[degree] z^degree (degree <= 8), for the loops with
+/// a measurement filter (docs/smc.md Sec. 8).
+struct RealPoly {
+  int degree = 0;
+  double c[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+};
+
+inline RealPoly poly_from(std::initializer_list<double> lowest_first) {
+  RealPoly p;
+  p.degree = -1;
+  for (double v : lowest_first) p.c[++p.degree] = v;
+  return p;
+}
+
+inline RealPoly poly_mul(const RealPoly& a, const RealPoly& b) {
+  RealPoly p;
+  p.degree = a.degree + b.degree;
+  for (int i = 0; i <= a.degree; ++i)
+    for (int j = 0; j <= b.degree; ++j) p.c[i + j] += a.c[i] * b.c[j];
+  return p;
+}
+
+inline RealPoly poly_add(const RealPoly& a, const RealPoly& b) {
+  RealPoly p;
+  p.degree = std::max(a.degree, b.degree);
+  for (int i = 0; i <= p.degree; ++i)
+    p.c[i] = (i <= a.degree ? a.c[i] : 0.0) + (i <= b.degree ? b.c[i] : 0.0);
+  return p;
+}
+
+/// Schur-Cohn: true when every root of `p` lies strictly inside the unit circle. Each step takes
+/// the reflection coefficient k = c_0 / c_n (|k| < 1 is necessary) and reduces the degree by one
+/// with q(z) = (p(z) - k p*(z)) / z, p* the reversed polynomial.
+inline bool schur_cohn_stable(RealPoly p) {
+  for (int n = p.degree; n > 0; --n) {
+    if (!std::isfinite(p.c[0]) || !std::isfinite(p.c[n]) || p.c[n] == 0.0) return false;
+    const double k = p.c[0] / p.c[n];
+    if (!(std::abs(k) < 1.0)) return false;
+    RealPoly q;
+    q.degree = n - 1;
+    for (int i = 0; i < n; ++i) q.c[i] = p.c[i + 1] - k * p.c[n - 1 - i];
+    p = q;
+  }
+  return true;
+}
+
+/// Largest root magnitude of `p` by bisection on r: the roots of p(r z) are the roots of p over r.
+inline double poly_root_radius_general(const RealPoly& p) {
+  double bound = 0.0;
+  for (int i = 0; i < p.degree; ++i) bound = std::max(bound, std::abs(p.c[i] / p.c[p.degree]));
+  double lo = 0.0, hi = 1.0 + bound;  // Cauchy's bound
+  for (int it = 0; it < 100; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    RealPoly q = p;
+    double rk = 1.0;
+    for (int i = 0; i <= q.degree; ++i, rk *= mid) q.c[i] *= rk;
+    (schur_cohn_stable(q) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+/// First-order filter gain a = 1 - exp(-2 pi f_c T) of MeasurementFilter; 1 when off.
+inline double filter_gain(double cutoff_hz, double T) {
+  return cutoff_hz > 0.0 && T > 0.0 ? 1.0 - std::exp(-2.0 * EIGEN_PI * cutoff_hz * T) : 1.0;
+}
+
+/// Characteristic polynomial of a double integrator e_ddot = u under zero-order hold at period
+/// T, with `delay` (0 or 1) ticks of input delay, and u_k = -kp F_e(z) e_k - kd F_d(z) e_dot_k,
+/// F(z) = a z / (z - (1 - a)) the first-order filters of e and e_dot (a = 1: none). With
+/// G_e(z) = T^2 (z + 1) / (2 (z - 1)^2), G_d(z) = T / (z - 1) the ZOH maps:
+///   p(z) = (z - 1)^2 (z - b_e)(z - b_d) z^delay
+///          + a_e z (z - b_d) kp T^2 (z + 1) / 2 + a_d z (z - b_e) kd T (z - 1),  b = 1 - a.
+/// For the SMC axis kp = lambda sigma and kd = lambda + sigma (u = -lambda e_dot - sigma s);
+/// without filters it is z^2 times the polynomial of sampled_char_poly (docs/smc.md Sec. 8).
+inline RealPoly filtered_loop_poly(int delay, double T, double kp, double kd, double a_e,
+                                   double a_d) {
+  const double be = 1.0 - a_e, bd = 1.0 - a_d;
+  RealPoly d =
+      poly_mul(poly_from({1.0, -2.0, 1.0}), poly_mul(poly_from({-be, 1.0}), poly_from({-bd, 1.0})));
+  if (delay > 0) d = poly_mul(d, poly_from({0.0, 1.0}));
+  const RealPoly ne =
+      poly_mul(poly_from({0.0, -a_e * bd, a_e}), poly_from({kp * T * T / 2.0, kp * T * T / 2.0}));
+  const RealPoly nd = poly_mul(poly_from({0.0, -a_d * be, a_d}), poly_from({-kd * T, kd * T}));
+  return poly_add(d, poly_add(ne, nd));
+}
+
+/// True when the filtered loop of filtered_loop_poly is stable.
+inline bool filtered_loop_stable(int delay, double T, double kp, double kd, double a_e,
+                                 double a_d) {
+  return schur_cohn_stable(filtered_loop_poly(delay, T, kp, kd, a_e, a_d));
+}
+
+/// Phase margin [deg] of the loop of filtered_loop_poly, broken at the input: the smallest
+/// 180 deg + arg L(e^(i w T)) over the gain crossings |L| = 1 on a log grid of `n` frequencies
+/// from 1e-3 rad/s to Nyquist (each crossing refined by 30 bisections), with
+/// L(z) = z^-delay (kp F_e G_e + kd F_d G_d); +inf if |L| never crosses 1.
+inline double filtered_loop_phase_margin_deg(int delay, double T, double kp, double kd, double a_e,
+                                             double a_d, int n = 300) {
+  using C = std::complex<double>;
+  const double pi = EIGEN_PI;
+  const auto L = [&](double w) {
+    const C z = std::polar(1.0, w * T);
+    const C fe = a_e * z / (z - (1.0 - a_e)), fd = a_d * z / (z - (1.0 - a_d));
+    const C ge = T * T * (z + 1.0) / (2.0 * (z - 1.0) * (z - 1.0)), gd = T / (z - 1.0);
+    C l = kp * fe * ge + kd * fd * gd;
+    for (int i = 0; i < delay; ++i) l /= z;
+    return l;
+  };
+  const double w_lo = 1e-3, w_hi = pi / T;
+  double pm = std::numeric_limits<double>::infinity();
+  double wp = w_lo;
+  C lp = L(wp);
+  for (int i = 1; i <= n; ++i) {
+    const double w = w_lo * std::pow(w_hi / w_lo, double(i) / n);
+    const C l = L(w);
+    if ((std::abs(lp) - 1.0) * (std::abs(l) - 1.0) <= 0.0) {
+      double lo = wp, hi = w;  // refine the crossing
+      const bool lo_above = std::abs(lp) > 1.0;
+      for (int it = 0; it < 30; ++it) {
+        const double mid = std::sqrt(lo * hi);
+        ((std::abs(L(mid)) > 1.0) == lo_above ? lo : hi) = mid;
+      }
+      const double ph = std::arg(-L(0.5 * (lo + hi))) * 180.0 / pi;  // 180 + arg L
+      pm = std::min(pm, ph);
+    }
+    wp = w;
+    lp = l;
+  }
+  return pm;
+}
+
+/// The (highest) gain crossover |L(e^(i w T))| = 1 [rad/s] of the unfiltered loop of
+/// filtered_loop_phase_margin_deg, on a log grid of 4000 frequencies; 0 if none.
+inline double filtered_loop_crossover_rad_s(int delay, double T, double kp, double kd) {
+  using C = std::complex<double>;
+  const int n = 4000;  // once per design
+  const double w_lo = 1e-3, w_hi = EIGEN_PI / T;
+  double wc = 0.0, lp = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    const double w = w_lo * std::pow(w_hi / w_lo, double(i) / n);
+    const C z = std::polar(1.0, w * T);
+    C l = kp * T * T * (z + 1.0) / (2.0 * (z - 1.0) * (z - 1.0)) + kd * T / (z - 1.0);
+    for (int k = 0; k < delay; ++k) l /= z;
+    const double m = std::abs(l);
+    if (i > 0 && (lp - 1.0) * (m - 1.0) <= 0.0) wc = w;
+    lp = m;
+  }
+  return wc;
+}
+
+/// The filter gains (angle or position group, rate or velocity group) of axis i (0-2: roll,
+/// pitch, yaw; 3: altitude) at period T.
+template <typename Scalar>
+void axis_filter_gains(const MeasurementFilterOptions<Scalar>& f, int axis, double T, double& a_e,
+                       double& a_d) {
+  using namespace state_index;
+  a_e = filter_gain(value_of(f.cutoff_of(axis < 3 ? kPhi + axis : kZ)), T);
+  a_d = filter_gain(value_of(f.cutoff_of(axis < 3 ? kPhid + axis : kZd)), T);
+}
+
 }  // namespace detail
 
 /// Sampled-data stability of `gains` under `options` (no construction needed). Computed in
@@ -182,9 +347,17 @@ SmcStability analyze_sampled_stability(const SmcGains<Scalar>& gains,
     a.mu_used = mu;
     a.paper_band_slope_1_s = options.sign_mode == SignMode::kSign ? inf : 2.0 * k[i] * mu / pi;
     a.band_slope_1_s = a.paper_band_slope_1_s;
+    double sigma_max = inf;
     if (r.sampled && options.size_band_from_period && options.sign_mode != SignMode::kSign) {
       // ERRATA E9: sigma <= sigma_max = rho / T - lambda, i.e. T (lambda + sigma) <= rho.
-      const double sigma_max = rho / T - lam[i];
+      sigma_max = rho / T - lam[i];
+    }
+    // The explicit bound per axis (the noise-aware design, docs/smc.md Sec. 8).
+    const double explicit_max = value_of(options.band_slope_max_1_s(i));
+    if (explicit_max > 0.0 && options.sign_mode != SignMode::kSign) {
+      sigma_max = std::min(sigma_max, explicit_max);
+    }
+    {
       if (sigma_max < a.paper_band_slope_1_s) {
         a.capped = true;
         a.band_slope_1_s = sigma_max;
@@ -208,8 +381,32 @@ SmcStability analyze_sampled_stability(const SmcGains<Scalar>& gains,
         }
       }
     }
+    double a_e = 1.0, a_d = 1.0;
+    if (r.sampled) detail::axis_filter_gains(options.input_filter, i, T, a_e, a_d);
+    const bool filtered = a_e < 1.0 || a_d < 1.0;
+    if (filtered) {
+      using namespace state_index;
+      const double fe = value_of(options.input_filter.cutoff_of(i < 3 ? kPhi + i : kZ));
+      const double fd = value_of(options.input_filter.cutoff_of(i < 3 ? kPhid + i : kZd));
+      const double fmin = std::min(fe > 0.0 ? fe : inf, fd > 0.0 ? fd : inf);
+      a.filter_lag_s = 1.0 / (2.0 * pi * fmin);
+    }
+    // docs/smc.md Sec. 8: the loop with the measurement filter in it, at period Ts and slope sg.
+    const auto filtered_stable = [&](double Ts, double sg) {
+      double ae = 1.0, ad = 1.0;
+      detail::axis_filter_gains(options.input_filter, i, Ts, ae, ad);
+      return detail::filtered_loop_stable(delay, Ts, lam[i] * sg, lam[i] + sg, ae, ad);
+    };
     a.rate_min_stable_hz = (lam[i] + a.band_slope_1_s) / 2.0;
-    if (delay > 0 && std::isfinite(a.band_slope_1_s)) {
+    if (filtered && std::isfinite(a.band_slope_1_s)) {
+      // Largest stable period by bisection (the filter's gains follow the period).
+      double lo = 0.0, hi = 2.0 / (lam[i] + a.band_slope_1_s);
+      for (int it = 0; it < 100; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (filtered_stable(mid, a.band_slope_1_s) ? lo : hi) = mid;
+      }
+      a.rate_min_stable_hz = lo > 0.0 ? 1.0 / lo : inf;
+    } else if (delay > 0 && std::isfinite(a.band_slope_1_s)) {
       // Largest stable period by bisection on the delayed loop (stricter than the ZOH bound).
       double lo = 0.0, hi = 2.0 / (lam[i] + a.band_slope_1_s);
       for (int it = 0; it < 100; ++it) {
@@ -220,11 +417,13 @@ SmcStability analyze_sampled_stability(const SmcGains<Scalar>& gains,
     }
     if (r.sampled) {
       a.mu_max_stable = pi * (2.0 / T - lam[i]) / (2.0 * k[i]);
-      if (delay > 0) {
+      if (delay > 0 || filtered) {
         double lo = 0.0, hi = 2.0 / T;  // band slope at the stability limit, by bisection
         for (int it = 0; it < 100; ++it) {
           const double mid = 0.5 * (lo + hi);
-          (detail::sampled_loop_stable(delay, T, lam[i], mid) ? lo : hi) = mid;
+          const bool ok = filtered ? filtered_stable(T, mid)
+                                   : detail::sampled_loop_stable(delay, T, lam[i], mid);
+          (ok ? lo : hi) = mid;
         }
         a.mu_max_stable = pi * lo / (2.0 * k[i]);
       }
@@ -234,10 +433,18 @@ SmcStability analyze_sampled_stability(const SmcGains<Scalar>& gains,
         a.stable = false;
       } else {
         a.factor = 1.0 - T * (lam[i] + a.band_slope_1_s);  // ERRATA E9
-        a.spectral_radius = detail::sampled_spectral_radius(delay, T, lam[i], a.band_slope_1_s);
-        // Jury's conditions on the characteristic polynomial; without delay they reduce to
-        // T (lambda + sigma) < 2.
-        a.stable = detail::sampled_loop_stable(delay, T, lam[i], a.band_slope_1_s);
+        if (filtered) {
+          // docs/smc.md Sec. 8: the filter's states join the loop (Schur-Cohn on its polynomial).
+          const detail::RealPoly p = detail::filtered_loop_poly(
+              delay, T, lam[i] * a.band_slope_1_s, lam[i] + a.band_slope_1_s, a_e, a_d);
+          a.spectral_radius = detail::poly_root_radius_general(p);
+          a.stable = detail::schur_cohn_stable(p);
+        } else {
+          a.spectral_radius = detail::sampled_spectral_radius(delay, T, lam[i], a.band_slope_1_s);
+          // Jury's conditions on the characteristic polynomial; without delay they reduce to
+          // T (lambda + sigma) < 2.
+          a.stable = detail::sampled_loop_stable(delay, T, lam[i], a.band_slope_1_s);
+        }
       }
       if (!a.stable) r.stable = false;
       if (a.factor < worst) {  // the largest T (lambda + sigma) is the worst, delay or not
@@ -302,6 +509,17 @@ inline std::string describe(const SmcStability& st) {
          std::string(delayed ? ", 1" : "") +
          "), which keeps k and sizes the band from T (ERRATA E9).";
     return m;
+  }
+  std::string filt;
+  for (const auto& a : st.axes) {
+    if (a.filter_lag_s > 0.0) {
+      filt +=
+          std::string(filt.empty() ? "" : ", ") + a.axis + " " + fmt(a.filter_lag_s * 1e3) + " ms";
+    }
+  }
+  if (!filt.empty()) {
+    m += "measured through a first-order filter (lag " + filt +
+         "; the check includes the filter's states); ";
   }
   m += "stable inside the band on every axis; worst one-step factor " + fmt(w.factor) + " on " +
        w.axis + " (spectral radius " + fmt(w.spectral_radius) + ", needs " + need +
