@@ -21,6 +21,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -290,6 +291,68 @@ TEST(FlyBinary, BadFlagsAndValuesExitTwoWithOneLine) {
     expect_one_line(p.err);
     EXPECT_TRUE(p.out.empty()) << p.out;
   }
+}
+
+// --scenario: a bad file exits 2 with the JSON path on one line; a good one flies, with the
+// explicit flags overriding the file, and names the scenario in its files and summary.
+TEST(FlyBinary, BadScenarioExitsTwoWithTheJsonPath) {
+  const fs::path d = scratch("bad_scenario");
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {R"({"trajectory": {"type": "paper", "case": "waypoints"}, "plant": {"mass_kg": -1}})",
+       "scenario.plant.mass_kg = -1: must be > 0"},
+      {R"({"trajectory": {"type": "paper", "case": "waypoints"}, "controller": {"smc": )"
+       R"({"muu": 3}}})",
+       "scenario.controller.smc.muu: unknown key"},
+      {R"({"trajectory": {"type": "paper", "case": "helix"}, "sim": {"duration_s": "abc"}})",
+       R"(scenario.sim.duration_s: expected a number, got "abc")"},
+      {R"({"trajectory": {"type": "paper", "case": "helix"}, "extra": 1})",
+       "scenario.extra: unknown key"},
+      {R"({"trajectory": )", "not valid JSON"},
+  };
+  for (const auto& [doc, says] : bad) {
+    std::ofstream(d / "bad.json") << doc;
+    const Proc p = fly({{"--scenario", (d / "bad.json").string(), "--quiet"}}, d);
+    EXPECT_EQ(p.exit_code, 2) << doc;
+    expect_one_line(p.err);
+    EXPECT_NE(p.err.find(says), std::string::npos) << doc << " -> " << p.err;
+    EXPECT_TRUE(p.out.empty()) << p.out;
+  }
+  // --case and --scenario together, and a missing file.
+  EXPECT_EQ(fly({{"--scenario", (d / "bad.json").string(), "--case", "helix"}}, d).exit_code, 2);
+  const Proc m = fly({{"--scenario", (d / "none.json").string()}}, d);
+  EXPECT_EQ(m.exit_code, 2);
+  EXPECT_NE(m.err.find("cannot be read"), std::string::npos) << m.err;
+}
+
+TEST(FlyBinary, ScenarioFliesWithFlagsOverridingTheFile) {
+  const fs::path d = scratch("scenario");
+  const std::string file =
+      (fs::path(SMCMPC_SOURCE_DIR) / "examples" / "scenarios" / "mass_plus_20.json").string();
+  const Proc p =
+      fly({{"--scenario", file, "--duration", "0.5", "--quiet", "--out", (d / "o").string()}}, d);
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_NE(p.out.find("scenario mass_plus_20"), std::string::npos) << p.out;
+  const nlohmann::json j = nlohmann::json::parse(slurp(d / "o" / "mass_plus_20.json"));
+  EXPECT_EQ(j.at("scenario").at("name"), "mass_plus_20");
+  EXPECT_EQ(j.at("scenario").at("document").at("plant").at("mass_kg"), 0.888);
+  EXPECT_EQ(j.at("scenario").at("document").at("sim").at("duration_s"), 0.5);  // the flag won
+  EXPECT_NEAR(j.at("sim_time_s").get<double>(), 0.5, 1e-9);
+  EXPECT_TRUE(fs::exists(d / "o" / "mass_plus_20.csv"));
+  // In process: the flags' patch, the preset flag included.
+  FlyOptions o;
+  const FlyParse q = parse({"--scenario", file, "--preset", "agile", "--jr", "1e-4",
+                            "--no-disturbance", "--rtol", "1e-7"},
+                           o);
+  ASSERT_TRUE(q.run) << q.text;
+  ASSERT_NE(o.scenario, nullptr);
+  EXPECT_EQ(o.preset_label(), "agile");
+  EXPECT_EQ(o.scenario->cfg.quad.Jr_kgm2, 1e-4);
+  EXPECT_EQ(o.scenario->vehicle.quad.Jr_kgm2, 1e-4);
+  EXPECT_EQ(o.scenario->vehicle.quad.mass_kg, 0.888);  // the file's plant stays
+  EXPECT_FALSE(o.disturbance);
+  EXPECT_EQ(o.settings.integrator.rtol, 1e-7);
+  EXPECT_EQ(o.settings.duration_s, 20.0);
+  EXPECT_EQ(o.run_name(), "mass_plus_20");
 }
 
 TEST(FlyBinary, UnwritableOutputFolderExitsTwo) {
