@@ -91,26 +91,50 @@ if(SMCMPC_INSTALL)
             ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
     install(EXPORT smcmpcInstancesTargets NAMESPACE smcmpc:: DESTINATION "${SMCMPC_CMAKE_DIR}")
   endif()
+  # The harness (smcmpc::sim, a static library on top of smcmpc::instances): optional, in an
+  # export set of its own; its headers under <include>/smcmpc/sim. SUNDIALS is private but a
+  # static library's consumers link it, so the config finds it (and nlohmann_json, public).
+  if(SMCMPC_BUILD_SIM AND SMCMPC_BUILD_INSTANCES AND TARGET smcmpc_sim)
+    install(TARGETS smcmpc_sim EXPORT smcmpcSimTargets ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+    install(FILES ${SMCMPC_SIM_PUBLIC_HEADERS} DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/smcmpc/sim")
+    install(EXPORT smcmpcSimTargets NAMESPACE smcmpc:: DESTINATION "${SMCMPC_CMAKE_DIR}")
+  endif()
   # find_package(smcmpc) gives smcmpc::smcmpc (Eigen only); COMPONENTS instances adds
-  # smcmpc::instances when it was installed (a required component that is missing fails).
+  # smcmpc::instances and COMPONENTS sim adds smcmpc::sim when they were installed (a required
+  # component that is missing fails).
   file(CONFIGURE OUTPUT "${PROJECT_BINARY_DIR}/smcmpcConfig.cmake" CONTENT [[
 include(CMakeFindDependencyMacro)
 find_dependency(Eigen3 3.3 NO_MODULE)
 include("${CMAKE_CURRENT_LIST_DIR}/smcmpcTargets.cmake")
+# COMPONENTS sim adds smcmpc::sim (and smcmpc::instances, which it links), with the packages
+# the static harness needs: SUNDIALS (CVODE, ARKODE) and nlohmann_json.
+set(_smcmpc_need_instances FALSE)
+if("instances" IN_LIST smcmpc_FIND_COMPONENTS OR "sim" IN_LIST smcmpc_FIND_COMPONENTS)
+  set(_smcmpc_need_instances TRUE)
+endif()
+if(_smcmpc_need_instances AND EXISTS "${CMAKE_CURRENT_LIST_DIR}/smcmpcInstancesTargets.cmake")
+  include("${CMAKE_CURRENT_LIST_DIR}/smcmpcInstancesTargets.cmake")
+  set(smcmpc_instances_FOUND TRUE)
+endif()
+if("sim" IN_LIST smcmpc_FIND_COMPONENTS
+   AND EXISTS "${CMAKE_CURRENT_LIST_DIR}/smcmpcSimTargets.cmake" AND smcmpc_instances_FOUND)
+  find_dependency(SUNDIALS 6.0 CONFIG)
+  find_dependency(nlohmann_json 3 CONFIG)
+  include("${CMAKE_CURRENT_LIST_DIR}/smcmpcSimTargets.cmake")
+  set(smcmpc_sim_FOUND TRUE)
+endif()
 foreach(_smcmpc_comp IN LISTS smcmpc_FIND_COMPONENTS)
-  if(_smcmpc_comp STREQUAL "instances"
-     AND EXISTS "${CMAKE_CURRENT_LIST_DIR}/smcmpcInstancesTargets.cmake")
-    include("${CMAKE_CURRENT_LIST_DIR}/smcmpcInstancesTargets.cmake")
-    set(smcmpc_instances_FOUND TRUE)
-  else()
+  if(NOT smcmpc_${_smcmpc_comp}_FOUND)
     set(smcmpc_${_smcmpc_comp}_FOUND FALSE)
     if(smcmpc_FIND_REQUIRED_${_smcmpc_comp})
       set(smcmpc_FOUND FALSE)
       set(smcmpc_NOT_FOUND_MESSAGE "smcmpc: component '${_smcmpc_comp}' is not installed "
-                                   "(build smcmpc with SMCMPC_BUILD_INSTANCES=ON)")
+                                   "(instances: SMCMPC_BUILD_INSTANCES=ON; sim: also "
+                                   "SMCMPC_BUILD_SIM=ON)")
     endif()
   endif()
 endforeach()
+unset(_smcmpc_need_instances)
 unset(_smcmpc_comp)
 ]] @ONLY)
   # Header-only unless the compiled instances are installed beside the headers.

@@ -15,7 +15,16 @@ set(SMCMPC_SIM_HAS_SIMULATOR ON)
 
 add_library(smcmpc_sim STATIC ${SMCMPC_SIM_SOURCES})
 add_library(smcmpc::sim ALIAS smcmpc_sim)
-target_include_directories(smcmpc_sim PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+# Installed (find_package(smcmpc COMPONENTS sim)): the public headers go to
+# <include>/smcmpc/sim/, so that "sim/simulator.hpp" resolves from <include>/smcmpc there.
+target_include_directories(smcmpc_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/smcmpc>)
+set_target_properties(smcmpc_sim PROPERTIES EXPORT_NAME sim)
+# The public headers: every src/sim/*.hpp but the SUNDIALS glue (sundials_compat.hpp,
+# serial_kernels.hpp: included by the integrators' .cpp only) and the CLI parsers (*_cli.hpp).
+file(GLOB SMCMPC_SIM_PUBLIC_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/sim/*.hpp")
+list(FILTER SMCMPC_SIM_PUBLIC_HEADERS EXCLUDE REGEX "(_cli|sundials_compat|serial_kernels)\\.hpp$")
+set(SMCMPC_SIM_PUBLIC_HEADERS ${SMCMPC_SIM_PUBLIC_HEADERS} PARENT_SCOPE)
 target_compile_features(smcmpc_sim PUBLIC cxx_std_17)
 target_link_libraries(smcmpc_sim
   PUBLIC smcmpc::smcmpc smcmpc_instances nlohmann_json::nlohmann_json
