@@ -263,6 +263,9 @@ TEST(SweepPath, RunDocumentHasTheValuesAndTheSeedAndNoSweep) {
   EXPECT_EQ(d["plant"]["Jr_kgm2"].get<double>(), v[1]);
   EXPECT_EQ(d["controller"]["mpc"]["u_max"].get<double>(), v[0]);
   EXPECT_EQ(d["plant"]["seed"].get<std::uint64_t>(), run_seed(spec, 7));
+  // Typed as the JSON parser types a whole number >= 0 (the scenario parser asks for an
+  // unsigned seed: a signed one was refused, "scenario.plant.seed: expected an integer >= 0").
+  EXPECT_TRUE(d["plant"]["seed"].is_number_unsigned());
   EXPECT_EQ(d["name"], "t");
 }
 
@@ -592,7 +595,10 @@ TEST(SweepBinary, SameRowsWithOneOrTwoThreadsAndFourShardsMerged) {
 
 TEST(SweepBinary, ResumeAfterSigintGivesTheSameRows) {
   const fs::path d = scratch("resume");
-  const fs::path scen = write_scenario(d, forty_runs());
+  json doc = forty_runs();  // half of it, 1 s flights: the test's length under the sanitizers
+  doc["sweep"]["runs"] = 20;
+  doc["sim"]["duration_s"] = 1;
+  const fs::path scen = write_scenario(d, doc);
   const Proc full = sweep(
       {"--scenario", scen.string(), "--out", (d / "full").string(), "--jobs", "2", "--quiet"}, d);
   ASSERT_EQ(full.exit_code, 0) << full.err;
@@ -615,7 +621,7 @@ TEST(SweepBinary, ResumeAfterSigintGivesTheSameRows) {
   EXPECT_EQ(text.back(), '\n');  // every finished row whole
   const std::size_t rows_after_cut = rows_but_wall(d / "cut" / "runs.csv").size();
   EXPECT_GE(rows_after_cut, 5u);
-  EXPECT_LT(rows_after_cut, 40u);
+  EXPECT_LT(rows_after_cut, 20u);
   const Proc again = sweep(args, d);
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.out.find("(" + std::to_string(rows_after_cut) + " resumed"), std::string::npos)
