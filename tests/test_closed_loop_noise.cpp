@@ -192,7 +192,8 @@ TEST(FullClosedLoopNoise, PrintsTheIssueTable) {
   NoisyLoopSettings sh;
   sh.duration_s = 60.0;
   sh.x0 = paper_x0();
-  const auto se = eight_settings(40.0);
+  auto se = eight_settings(40.0);
+  se.seed = 1;  // the seed of the table in docs/smc.md Sec. 8
   for (int preset = 0; preset < 2; ++preset) {
     const auto cfg =
         preset == 0 ? ControllerConfig<double>::digital() : ControllerConfig<double>::digital(n);
