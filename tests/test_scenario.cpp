@@ -174,6 +174,10 @@ TEST(Scenario, BadInputIsAnErrorNamingItsPath) {
        "must divide scenario.controller.inner_rate_hz"},
       {t + R"(, "controller": {"mpc": {"R": [[1, 0], [0, -1]]}})", "scenario.controller.mpc.R",
        "scenario.controller.mpc.R"},
+      {t + R"(, "controller": {"mixer_mode": "soft"})", "scenario.controller.mixer_mode = \"soft\"",
+       "unknown value (one of clip, desaturate)"},
+      {t + R"(, "controller": {"envelope": {"max_tilt_rad": 2}})",
+       "scenario.controller.envelope.max_tilt_rad", "must lie in (0, pi/2)"},
       {t + R"(, "controller": {"rotor_layout": "h"})", "scenario.controller.rotor_layout = \"h\"",
        "unknown value (one of plus, x)"},
       {R"("trajectory": {"type": "spiral"})", "scenario.trajectory.type = \"spiral\"",
@@ -232,6 +236,7 @@ TEST(Scenario, ControllerOverrides) {
                    "Q": [[50,0,0,0],[0,50,0,0],[0,0,50,0],[0,0,0,50]]},
                    "mpc_options": {"thrust_model": "scheduled"},
                    "rotor_layout": "x", "reference_rates": "from_plan",
+                   "mixer_mode": "desaturate", "envelope": {"max_tilt_rad": 0.5},
                    "measurement_filter": {"position_cutoff_hz": 30}},
     "sim": {"inner_mode": "sampled", "x0": {"z": 2, "psi": 0}, "duration_s": 1,
             "integrator": {"kind": "rk4", "rk4_step_s": 2e-4}}})"));
@@ -245,6 +250,8 @@ TEST(Scenario, ControllerOverrides) {
   EXPECT_EQ(s.cfg.mpc.Q(2, 2), 50.0);
   EXPECT_EQ(s.cfg.mpc_options.thrust_model, ThrustModel::kScheduled);
   EXPECT_EQ(s.cfg.rotor_layout, RotorLayout::kX);
+  EXPECT_EQ(s.cfg.mixer_mode, MixerMode::kDesaturate);
+  EXPECT_EQ(s.cfg.envelope.max_tilt_rad, 0.5);
   EXPECT_EQ(s.cfg.reference_rates, ReferenceRates::kFromPlan);
   EXPECT_EQ(s.cfg.measurement_filter.position_cutoff_hz, 30.0);
   EXPECT_EQ(s.settings.integrator.kind, IntegratorKind::kRk4);
@@ -297,6 +304,7 @@ TEST(Scenario, VehicleAndDisturbanceFields) {
     "trajectory": {"type": "lissajous", "center_m": [0, 0, 1], "amplitude_m": [1, 1, 0.2],
                    "omega_rad_s": [0.5, 1, 0.25], "phase_rad": [0, 1.5707963267948966, 0]},
     "plant": {"Jr_kgm2": 1e-4, "rotor_time_constant_s": 0.02, "rotor_speed_max_rad_s": 300,
+              "rotor_layout": "x",
               "noise": {"position_m": 0.005}, "measurement_delay_ticks": 3, "seed": 42},
     "disturbance": {"type": "constant", "force_N": [0.1, 0, 0], "torque_Nm": [0, 0, 0.001],
                     "onset_s": 2,
@@ -310,6 +318,8 @@ TEST(Scenario, VehicleAndDisturbanceFields) {
   EXPECT_EQ(s.vehicle.noise.position_m, 0.005);
   EXPECT_EQ(s.vehicle.measurement_delay_ticks, 3);
   EXPECT_EQ(s.vehicle.seed, 42u);
+  ASSERT_TRUE(s.vehicle.rotor_layout.has_value());
+  EXPECT_EQ(*s.vehicle.rotor_layout, RotorLayout::kX);
   EXPECT_EQ(s.vehicle.wind.constant_m_s2, Eigen::Vector3d(0.5, 0, 0));
   EXPECT_EQ(s.vehicle.wind.gust_time_constant_s, 2.0);
   EXPECT_FALSE(s.paper_case.has_value());

@@ -473,6 +473,15 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
     co->object("measurement_filter", [&](Obj& o) { read_filter(o, cfg.measurement_filter); });
     co->choice<RotorLayout>("rotor_layout", cfg.rotor_layout,
                             {{"plus", RotorLayout::kPlus}, {"x", RotorLayout::kX}});
+    co->choice<MixerMode>("mixer_mode", cfg.mixer_mode,
+                          {{"clip", MixerMode::kClip}, {"desaturate", MixerMode::kDesaturate}});
+    co->object("envelope", [&](Obj& o) {
+      o.boolean("enabled", cfg.envelope.enabled);
+      o.number("thrust_reserve", cfg.envelope.thrust_reserve);
+      o.number("max_tilt_rad", cfg.envelope.max_tilt_rad);
+      o.number("min_axis_share", cfg.envelope.min_axis_share);
+      o.number("min_half_width", cfg.envelope.min_half_width);
+    });
     co->choice<AttitudeMode>(
         "attitude_mode", cfg.attitude_mode,
         {{"exact", AttitudeMode::kExact}, {"paper_sign_rule", AttitudeMode::kPaperSignRule}});
@@ -492,6 +501,11 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
     o.number("rotor_speed_max_rad_s", s.vehicle.rotor_speed_max_rad_s);
     o.object("noise", [&](Obj& n) { read_noise(n, s.vehicle.noise); });
     o.integer("measurement_delay_ticks", s.vehicle.measurement_delay_ticks);
+    RotorLayout layout = RotorLayout::kPlus;
+    const bool has_layout = o.has("rotor_layout");
+    o.choice<RotorLayout>("rotor_layout", layout,
+                          {{"plus", RotorLayout::kPlus}, {"x", RotorLayout::kX}});
+    if (has_layout) s.vehicle.rotor_layout = layout;
     const json* seed = o.get("seed");
     if (seed != nullptr) {
       if (!seed->is_number_unsigned()) wrong_type(o.at("seed"), "an integer >= 0", *seed);
