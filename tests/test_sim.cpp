@@ -939,6 +939,78 @@ TEST(SimRun, FailingRunKeepsEveryRowAndNamesFlagAndTime) {
   std::remove(path.c_str());
 }
 
+TEST(SimRun, LogCarriesTheEnvelopeAndMixerFlagsAndTheTiltBound) {
+  // Issue 15's flags per tick in the log: the agile preset on the first second of Case I (the
+  // 2 m start offset puts the MPC's move on its envelope bound), the CSV's envelope_limited,
+  // mixer_desaturated and tilt_bound columns against the controller's outputs of the same run.
+  class Flags final : public TickObserver {
+   public:
+    void on_tick(const TickRecord& r) override {
+      env.push_back(r.ctrl.envelope_limited ? 1 : 0);
+      desat.push_back(r.ctrl.mixer_desaturated ? 1 : 0);
+      tilt.push_back(r.ctrl.tilt_bound_rad);
+    }
+    std::vector<int> env, desat;
+    std::vector<double> tilt;
+  };
+  const std::string path = ::testing::TempDir() + "smcmpc_flags_run.csv";
+  const FlightSetup setup = make_setup(Preset::kAgile);
+  const HelixTrajectory<double> traj;
+  const PaperDisturbance<double> dist;
+  SimSettings s;
+  s.inner_mode = setup.inner_mode;
+  s.duration_s = 1.0;
+  Flags flags;
+  const RunResult a = simulate(setup.cfg, traj, dist, s, &flags);
+  RunResult b;
+  {
+    CsvTickLogger log(path);
+    b = simulate(setup.cfg, traj, dist, s, &log);
+  }
+  ASSERT_TRUE(a.ok) << a.error;
+  ASSERT_TRUE(b.ok) << b.error;
+  const std::vector<std::string> cols = csv_columns();
+  ASSERT_EQ(static_cast<int>(cols.size()), kLogColumns);
+  const auto col = [&](const char* name) {
+    const auto it = std::find(cols.begin(), cols.end(), name);
+    EXPECT_NE(it, cols.end()) << name;
+    return static_cast<std::size_t>(it - cols.begin());
+  };
+  const std::size_t ie = col("envelope_limited"), id = col("mixer_desaturated"),
+                    it = col("tilt_bound");
+  EXPECT_EQ(ie, static_cast<std::size_t>(kLogFirstIntegerColumn + 4));
+  EXPECT_EQ(cols.back(), "status");
+  std::istringstream csv(slurp(path));
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  std::size_t row = 0;
+  int env_ticks = 0;
+  double max_tilt_diff = 0.0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) f.push_back(cell);
+    ASSERT_EQ(f.size(), cols.size()) << "row " << row;
+    ASSERT_LT(row, flags.env.size());
+    EXPECT_EQ(f[ie], std::to_string(flags.env[row])) << "row " << row;
+    EXPECT_EQ(f[id], std::to_string(flags.desat[row])) << "row " << row;
+    max_tilt_diff = std::max(max_tilt_diff, std::abs(std::stod(f[it]) - flags.tilt[row]));
+    env_ticks += flags.env[row];
+    ++row;
+  }
+  EXPECT_EQ(row, flags.env.size());
+  EXPECT_LT(max_tilt_diff, 1e-8);
+  EXPECT_GT(env_ticks, 0);                                   // the start offset: on the bound
+  EXPECT_LT(env_ticks, static_cast<int>(flags.env.size()));  // and off it later
+  // The tilt bound lies in [0, the envelope's cap] (0 while the altitude law asks for all the
+  // thrust there is, Eq. (E2)) and is not 0 throughout.
+  EXPECT_GE(*std::min_element(flags.tilt.begin(), flags.tilt.end()), 0.0);
+  EXPECT_GT(*std::max_element(flags.tilt.begin(), flags.tilt.end()), 0.0);
+  EXPECT_LE(*std::max_element(flags.tilt.begin(), flags.tilt.end()),
+            setup.cfg.envelope.max_tilt_rad + 1e-12);
+  std::remove(path.c_str());
+}
+
 TEST(SimRun, SummaryJsonHasTheIssueKeys) {
   const FlightSetup setup = make_setup(Preset::kDigital);
   const HelixTrajectory<double> traj;

@@ -10,31 +10,59 @@
 namespace smcmpc::sim {
 
 std::vector<std::string> csv_columns() {
-  return {"t",           "x",
-          "y",           "z",
-          "phi",         "theta",
-          "psi",         "xd",
-          "yd",          "zd",
-          "phid",        "thetad",
-          "psid",        "x_r",
-          "y_r",         "z_r",
-          "xd_r",        "yd_r",
-          "zd_r",        "psi_r",
-          "u_x",         "u_y",
-          "phi_r",       "theta_r",
-          "tau_phi_cmd", "tau_theta_cmd",
-          "tau_psi_cmd", "Fz_cmd",
-          "tau_phi",     "tau_theta",
-          "tau_psi",     "Fz",
-          "w1",          "w2",
-          "w3",          "w4",
-          "T1",          "T2",
-          "T3",          "T4",
-          "sat_low",     "sat_high",
-          "mpc_updated", "qp_iter",
-          "Fd_x",        "Fd_y",
-          "Fd_z",        "taud_phi",
-          "taud_theta",  "taud_psi",
+  return {"t",
+          "x",
+          "y",
+          "z",
+          "phi",
+          "theta",
+          "psi",
+          "xd",
+          "yd",
+          "zd",
+          "phid",
+          "thetad",
+          "psid",
+          "x_r",
+          "y_r",
+          "z_r",
+          "xd_r",
+          "yd_r",
+          "zd_r",
+          "psi_r",
+          "u_x",
+          "u_y",
+          "phi_r",
+          "theta_r",
+          "tau_phi_cmd",
+          "tau_theta_cmd",
+          "tau_psi_cmd",
+          "Fz_cmd",
+          "tau_phi",
+          "tau_theta",
+          "tau_psi",
+          "Fz",
+          "w1",
+          "w2",
+          "w3",
+          "w4",
+          "T1",
+          "T2",
+          "T3",
+          "T4",
+          "sat_low",
+          "sat_high",
+          "mpc_updated",
+          "qp_iter",
+          "envelope_limited",
+          "mixer_desaturated",
+          "Fd_x",
+          "Fd_y",
+          "Fd_z",
+          "taud_phi",
+          "taud_theta",
+          "taud_psi",
+          "tilt_bound",
           "status"};
 }
 
@@ -57,8 +85,11 @@ void tick_values(const TickRecord& r, double (&v)[kLogColumns]) {
   v[n++] = static_cast<double>(r.ctrl.saturated_high);
   v[n++] = r.ctrl.outer_updated ? 1.0 : 0.0;
   v[n++] = static_cast<double>(r.ctrl.qp_iterations);
+  v[n++] = r.ctrl.envelope_limited ? 1.0 : 0.0;
+  v[n++] = r.ctrl.mixer_desaturated ? 1.0 : 0.0;
   for (int i = 0; i < 3; ++i) v[n++] = r.dist_force_N(i);
   for (int i = 0; i < 3; ++i) v[n++] = r.dist_torque_Nm(i);
+  v[n++] = r.ctrl.tilt_bound_rad;
   v[n++] = static_cast<double>(static_cast<int>(r.status));
 }
 
@@ -72,10 +103,11 @@ void CsvTickLogger::on_tick(const TickRecord& r) {
   double v[kLogColumns];
   tick_values(r, v);
   csv_.fields(v, kLogFirstIntegerColumn);
-  for (int i = kLogFirstIntegerColumn; i < kLogFirstIntegerColumn + 4; ++i) {
+  for (int i = kLogFirstIntegerColumn; i < kLogFirstIntegerColumn + kLogIntegerColumns; ++i) {
     csv_.field(static_cast<long>(v[i]));
   }
-  csv_.fields(v + kLogFirstIntegerColumn + 4, kLogColumns - 1 - (kLogFirstIntegerColumn + 4));
+  constexpr int kAfter = kLogFirstIntegerColumn + kLogIntegerColumns;
+  csv_.fields(v + kAfter, kLogColumns - 1 - kAfter);
   csv_.field(to_string(r.status));
   csv_.end_row();
 }

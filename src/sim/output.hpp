@@ -16,14 +16,17 @@
 namespace smcmpc::sim {
 
 /// The CSV columns, in order: t, the 12 states, the references, u_x, u_y, phi_r, theta_r, the
-/// commanded and achieved wrench, rotor speeds and thrusts, saturation bit masks, MPC update and
-/// QP iterations, the disturbance force and torque, and the status name.
+/// commanded and achieved wrench, rotor speeds and thrusts, saturation bit masks, MPC update,
+/// QP iterations, the envelope and mixer flags (issue 15), the disturbance force and torque, the
+/// tilt bound [rad] and the status name.
 std::vector<std::string> csv_columns();
 
 /// Number of columns of a log row (csv_columns().size()).
-inline constexpr int kLogColumns = 51;
-/// Index of the first of the four integer columns (sat_low, sat_high, mpc_updated, qp_iter).
+inline constexpr int kLogColumns = 54;
+/// Index of the first of the integer columns (sat_low, sat_high, mpc_updated, qp_iter,
+/// envelope_limited, mixer_desaturated) and their number.
 inline constexpr int kLogFirstIntegerColumn = 40;
+inline constexpr int kLogIntegerColumns = 6;
 /// One log row as numbers, in csv_columns() order; the last, status, as the numeric value of
 /// smcmpc::Status (0 = ok).
 void tick_values(const TickRecord& r, double (&out)[kLogColumns]);
