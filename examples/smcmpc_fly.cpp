@@ -198,6 +198,14 @@ int main(int argc, char** argv) {
       "  rotors saturated on %.2f %% of %ld ticks; %ld MPC steps, QP iterations mean %.2f max %d\n",
       100.0 * s.rotor_saturation_fraction, s.ticks, s.mpc_steps, s.qp_iterations_mean,
       s.qp_iterations_max);
+  // Issue 15's "telling the user" and issue 17's rotor activity, also in the JSON summary.
+  std::printf(
+      "  MPC move on its bound on %.2f %% of MPC steps, mixer gave up part of the wrench on %.2f "
+      "%% of ticks; "
+      "rotor |dw| per tick mean %.2f, p99 %.2f rad/s; position error RMS %.4f m, max %.4f m\n",
+      100.0 * s.envelope_limited_fraction, 100.0 * s.mixer_desaturated_fraction,
+      s.rotor_delta_mean_rad_s, s.rotor_delta_p99_rad_s, s.position_error_rms_m,
+      s.position_error_max_m);
   std::printf(
       "  wall %.3f s (%.0fx real time): controller %.3f s, integrator %.3f s (%ld steps, %ld rhs), "
       "logging %.3f s\n",

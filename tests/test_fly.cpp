@@ -385,6 +385,31 @@ TEST(FlyBinary, ShortRunWritesCsvAndJson) {
   EXPECT_EQ(data_rows(slurp(d / "o" / "waypoints.csv")), 500);
 }
 
+TEST(FlyBinary, AgileRunTellsTheUserItsEnvelopeAndRotorActivity) {
+  // Issue 15: the share of MPC steps on the envelope's bound and of ticks the mixer had to
+  // give part of the wrench up, on the terminal and in the JSON summary, equal; issue 17's rotor
+  // activity beside.
+  const fs::path d = scratch("agile");
+  const Proc p = fly({{"--case", "helix", "--preset", "agile", "--duration", "1", "--quiet",
+                       "--out", (d / "o").string()}},
+                     d);
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const auto j = nlohmann::json::parse(slurp(d / "o" / "helix.json"));
+  EXPECT_EQ(j["preset"], "agile");
+  const double env = j["envelope_limited_fraction"].get<double>();
+  EXPECT_GT(env, 0.0);  // the 2 m start offset: the first moves are on the bound
+  EXPECT_LT(env, 1.0);
+  char line[160];
+  std::snprintf(line, sizeof line,
+                "MPC move on its bound on %.2f %% of MPC steps, mixer gave "
+                "up part of the wrench on %.2f %% of ticks",
+                100.0 * env, 100.0 * j["mixer_desaturated_fraction"].get<double>());
+  EXPECT_NE(p.out.find(line), std::string::npos) << line << "\n" << p.out;
+  EXPECT_NE(p.out.find("rotor |dw| per tick mean"), std::string::npos) << p.out;
+  EXPECT_GT(j["rotor_delta_mean_rad_s"].get<double>(), 0.0);
+  EXPECT_GT(j["rotor_delta_p99_rad_s"].get<double>(), 0.0);
+}
+
 /// The .npy file as a reader of our own sees it: column names, the header's row count, data.
 struct Npy {
   std::vector<std::string> names;
