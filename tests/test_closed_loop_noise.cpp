@@ -125,7 +125,7 @@ void check_paper_case_harness(sim::PaperCase c) {
       aware.stats.rotor_delta_p99_rad_s, 100 * aware.stats.rotor_limit_fraction, aware.iae[0], rx,
       aware.iae[1], ry, clean.iae[0], clean.iae[1]);
   EXPECT_LT(rx, 1.10);
-  EXPECT_LT(ry, 1.15);
+  EXPECT_LT(ry, 1.10);
 }
 
 TEST(FullClosedLoopNoise, HarnessCaseOne) {
@@ -162,10 +162,9 @@ void check_paper_case(sim::PaperCase c) {
       100 * aware.noisy.limit_fraction, aware.noisy.iae[0], rx, aware.noisy.iae[1], ry,
       aware.noisy.iae[2], dig.clean.iae[0], dig.clean.iae[1], dig.clean.iae[2],
       dig.noisy.mean_abs_domega, 100 * dig.noisy.limit_fraction);
-  // Issue 17 asks for 10 % on x and y; measured: x within it, y not (docs/smc.md Sec. 8). These
-  // bounds hold what was measured so that a regression shows.
+  // Issue 17's bound: x and y IAE within 10 % of the noise-free digital() run.
   EXPECT_LT(rx, 1.10);
-  EXPECT_LT(ry, 1.15);
+  EXPECT_LT(ry, 1.10);
 }
 
 TEST(FullClosedLoopNoise, CaseOneActivityAndIae) {
@@ -178,12 +177,12 @@ TEST(FullClosedLoopNoise, CaseTwoActivityAndIae) {
   check_paper_case(sim::PaperCase::kWaypoints);
 }
 
-// The table of docs/smc.md Sec. 8 (issue 17's rows), on Case I and the figure-eight.
+#ifdef NDEBUG
+// The table of docs/smc.md Sec. 8 (issue 17's rows), on Case I and the figure-eight: 16 flights,
+// minutes under the sanitizers, so only in optimised builds (release-test, default); the sanitized
+// tree checks the same bounds on the paper cases and the figure-eight above.
 TEST(FullClosedLoopNoise, PrintsTheIssueTable) {
   SMCMPC_REQUIRE_FULL_RUNS();
-#ifndef NDEBUG
-  GTEST_SKIP() << "a measurement of 16 flights: optimised builds only (minutes under sanitizers)";
-#endif
   const auto n = SensorNoise<double>::typical();
   const auto helix = sim::make_trajectory(sim::PaperCase::kHelix);
   const FigureEight eight;
@@ -216,6 +215,7 @@ TEST(FullClosedLoopNoise, PrintsTheIssueTable) {
     }
   }
 }
+#endif  // NDEBUG
 
 // The rotor speeds over one second of the figure-eight (t in [10, 11) s), noise-free and with the
 // typical noise, for digital() and digital(noise): the data of docs/img/noise_rotors.png

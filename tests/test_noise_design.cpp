@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <string>
@@ -96,6 +97,61 @@ TEST(NoiseDesign, PredictedCommandNoiseMatchesTheSmc) {
       }
     }
   }
+}
+
+// The MPC path of the rule (docs/smc.md Sec. 8): a Controller at hover fed position and velocity
+// noise on x, y only (through its own measurement filter: x, y as measured, x_dot, y_dot
+// filtered) moves its roll and pitch references between outer steps by the predicted
+// reference_step_std_rad, within 15 % (4 000 outer steps; the MPC's unconstrained first move is
+// the LQR gain of the prediction, the box of Eq. (62) at 2.5 sigma clips a little).
+TEST(NoiseDesign, PredictedReferenceStepMatchesTheController) {
+  const auto n = SensorNoise<double>::typical();
+  const NoiseDesign d = design_for_noise(ControllerConfig<double>::digital(), n);
+  ASSERT_GT(d.reference_step_std_rad, 0.0);
+  const ControllerConfig<double> cfg = ControllerConfig<double>::digital(n);
+  EXPECT_EQ(cfg.measurement_filter.position_cutoff_hz, 0.0);  // x, y as measured
+  EXPECT_EQ(cfg.measurement_filter.velocity_cutoff_hz, d.horizontal_cutoff_hz);
+  Controller<double, 10> ctrl(cfg);
+  class Hover final : public Trajectory<double> {
+   public:
+    void evaluate(const double& t_s, TrajectoryPoint<double>& out) const noexcept override {
+      (void)t_s;
+      out = TrajectoryPoint<double>{};
+      out.pos_m << 0.0, 0.0, 1.0;
+    }
+  } target;
+  State<double> x0 = State<double>::Zero();
+  x0(si::kZ) = 1.0;
+  Gauss g(11);
+  ControllerOutput<double> out;
+  double prev_phi = 0, prev_theta = 0, dsq_phi = 0, dsq_theta = 0;
+  int steps = 0;
+  const int warm = 100, outer = 4000;
+  for (long k = 0; steps < warm + outer; ++k) {
+    State<double> x = x0;
+    x(si::kX) += n.position_m * g();
+    x(si::kY) += n.position_m * g();
+    x(si::kXd) += n.velocity_m_s * g();
+    x(si::kYd) += n.velocity_m_s * g();
+    ASSERT_EQ(ctrl.step(1e-3 * double(k), x, target, out), Status::kOk);
+    if (!out.outer_updated) continue;
+    if (steps > warm) {
+      dsq_phi += (out.phi_r - prev_phi) * (out.phi_r - prev_phi);
+      dsq_theta += (out.theta_r - prev_theta) * (out.theta_r - prev_theta);
+    }
+    prev_phi = out.phi_r;
+    prev_theta = out.theta_r;
+    ++steps;
+  }
+  const double rms_phi = std::sqrt(dsq_phi / (outer - 1)),
+               rms_theta = std::sqrt(dsq_theta / (outer - 1));
+  std::printf(
+      "reference step per outer step: predicted %.4f rad, measured phi_r %.4f, theta_r %.4f\n",
+      d.reference_step_std_rad, rms_phi, rms_theta);
+  EXPECT_NEAR(rms_phi / d.reference_step_std_rad, 1.0, 0.15)
+      << rms_phi << " vs " << d.reference_step_std_rad;
+  EXPECT_NEAR(rms_theta / d.reference_step_std_rad, 1.0, 0.15)
+      << rms_theta << " vs " << d.reference_step_std_rad;
 }
 
 // The design keeps every axis' tick-to-tick noise within its share (its own prediction), and

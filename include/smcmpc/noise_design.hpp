@@ -10,7 +10,8 @@
 ///   std(u_n)               <= level_share * authority   (the rotors' distance to their limits),
 ///   the axis' sampled loop with the filter in it stable with the gain times gain_margin,
 /// and never above digital()'s band slope (all with a phase margin of at least 45 deg too). The
-/// filter cut-offs (x, y and their rates; z and z_dot; angles and rates) are chosen on a grid:
+/// filter cut-offs (x_dot and y_dot, x and y reaching the MPC as measured; z and z_dot; angles
+/// and rates) are chosen on a grid:
 /// the vertical one to give the altitude law the largest band slope, the other two jointly to
 /// give the weakest of roll, pitch, yaw the largest share of its digital() band slope, with the
 /// horizontal filter taking at most mpc_phase_loss_deg of phase from the MPC's loop.
@@ -33,7 +34,7 @@ struct NoiseDesignOptions {
   /// authority (hover thrust m g for altitude; the torque all rotors on one side at w_max give
   /// for roll, pitch, yaw). 1 % is about 1.25 rad/s of rotor speed per tick on the paper's
   /// airframe (docs/smc.md Sec. 8).
-  double step_share = 0.03;
+  double step_share = 0.035;
   /// std of the noise-induced command itself, as a share of the same authority.
   double level_share = 0.05;
   /// Every loop with the filter in it (each SMC axis, the MPC per axis) stays stable with its
@@ -138,7 +139,7 @@ inline double largest_stable_sigma(int delay, double T, double lambda, double a_
 /// What the design chose, with the numbers behind it (docs/smc.md Sec. 8).
 struct NoiseDesign {
   bool applied = false;                       ///< false for zero noise: the config stays digital()
-  double horizontal_cutoff_hz = 0;            ///< x, y, x_dot, y_dot filter (the MPC's input) [Hz]
+  double horizontal_cutoff_hz = 0;            ///< x_dot, y_dot filter (the MPC's input) [Hz]
   double vertical_cutoff_hz = 0;              ///< z, z_dot filter (the altitude law's input) [Hz]
   double mpc_crossover_rad_s = 0;             ///< the MPC loop's gain crossover without a filter
   double attitude_cutoff_hz = 0;              ///< angle and rate filter [Hz]; 0: off
@@ -281,14 +282,18 @@ NoiseDesign design_for_noise(const ControllerConfig<Scalar>& c, const SensorNois
     if (!mpc_ok[ti]) continue;
     const double at = detail::filter_gain(grid[ti], T);
     // The roll / pitch reference's change per outer step: phi_r ~ u (small angles), the larger
-    // of the two rows of K, the position and velocity noise through the filter over r ticks.
+    // of the two rows of K, the position noise as measured and the velocity noise through the
+    // filter, over r ticks. Only x_dot, y_dot are filtered: the position's filter cost Case I's
+    // y IAE 8 % without noise through its lag, for little noise (docs/smc.md Sec. 8).
     double ref_var = 0.0;
     if (have_K) {
       for (int j = 0; j < 2; ++j) {
         double v = 0.0;
         for (int l = 0; l < 4; ++l) {
-          const double sl = (l % 2 == 0) ? sp : sv;
-          v += lqr.K(j, l) * lqr.K(j, l) * sl * sl * detail::filtered_step_var(at, r);
+          const bool position = l % 2 == 0;
+          const double sl = position ? sp : sv;
+          v += lqr.K(j, l) * lqr.K(j, l) * sl * sl *
+               detail::filtered_step_var(position ? 1.0 : at, r);
         }
         ref_var = std::max(ref_var, v);
       }
@@ -340,7 +345,7 @@ template <typename Scalar>
 void apply_noise_design(ControllerConfig<Scalar>& c, const NoiseDesign& d) {
   if (!d.applied) return;
   MeasurementFilterOptions<Scalar> f;
-  f.position_cutoff_hz = Scalar(d.horizontal_cutoff_hz);
+  f.position_cutoff_hz = Scalar(0);  // x, y as measured (z: its own cut-off below)
   f.velocity_cutoff_hz = Scalar(d.horizontal_cutoff_hz);
   f.z_cutoff_hz = Scalar(d.vertical_cutoff_hz);
   f.z_dot_cutoff_hz = Scalar(d.vertical_cutoff_hz);
