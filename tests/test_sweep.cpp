@@ -595,8 +595,7 @@ TEST(SweepBinary, SameRowsWithOneOrTwoThreadsAndFourShardsMerged) {
 
 TEST(SweepBinary, ResumeAfterSigintGivesTheSameRows) {
   const fs::path d = scratch("resume");
-  json doc = forty_runs();  // half of it, 1 s flights: the test's length under the sanitizers
-  doc["sweep"]["runs"] = 20;
+  json doc = forty_runs();  // all 40 runs, of 1 s flights: the test's length under the sanitizers
   doc["sim"]["duration_s"] = 1;
   const fs::path scen = write_scenario(d, doc);
   const Proc full = sweep(
@@ -621,7 +620,8 @@ TEST(SweepBinary, ResumeAfterSigintGivesTheSameRows) {
   EXPECT_EQ(text.back(), '\n');  // every finished row whole
   const std::size_t rows_after_cut = rows_but_wall(d / "cut" / "runs.csv").size();
   EXPECT_GE(rows_after_cut, 5u);
-  EXPECT_LT(rows_after_cut, 20u);
+  EXPECT_LT(rows_after_cut, 40u);
+  EXPECT_EQ(rows_but_wall(d / "full" / "runs.csv").size(), 40u);
   const Proc again = sweep(args, d);
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.out.find("(" + std::to_string(rows_after_cut) + " resumed"), std::string::npos)
