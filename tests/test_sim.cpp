@@ -12,6 +12,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -25,6 +26,8 @@
 #include "sim/simulator.hpp"
 #endif
 #include "sim/integrator.hpp"
+#include "sim/serial_kernels.hpp"
+#include "sim/sundials_compat.hpp"
 #include "smcmpc/disturbance.hpp"
 #include "smcmpc/dynamics.hpp"
 #include "test_support.hpp"
@@ -752,6 +755,118 @@ TEST(SimRun, RestartsExactlyAtBreakpointsAndOnset) {
   EXPECT_EQ(r2.stats.integrator.restarts, 12700 + 2);
   // Same flight either way (the restart policy changes only integration error, ~1e-2 here).
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(r2.iae[i], r.iae[i], 2e-2 * r.iae[i] + 1e-9);
+}
+
+// Each of serial_kernels.hpp's N_Vector kernels against libsundials' own (fused operations on),
+// on the plant's 12 entries (the vectorised path) and on 7 (the generic loop), out of place and
+// in place (the output one of the inputs, as CVODE and ARKODE call them). Same operations in the
+// same order: equal to rounding (exactly, where neither side contracts to FMA).
+TEST(SimKernels, EveryKernelMatchesTheLibrarysInPlaceToo) {
+  SUNContext ctx = nullptr;
+  ASSERT_EQ(compat::context_create(&ctx), 0);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-2.0, 2.0), pos(0.5, 3.0);
+  for (sunindextype n : {sunindextype(12), sunindextype(7)}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    constexpr int kVecs = 6;
+    N_Vector F[kVecs], L[kVecs];
+    for (int k = 0; k < kVecs; ++k) {
+      F[k] = N_VNew_Serial(n, ctx);
+      L[k] = N_VNew_Serial(n, ctx);
+      serial_kernels::install(F[k]);
+      ASSERT_EQ(N_VEnableFusedOps_Serial(L[k], SUNTRUE), 0);
+    }
+    const auto fill = [&](bool positive) {
+      for (int k = 0; k < kVecs; ++k)
+        for (sunindextype i = 0; i < n; ++i) {
+          const double v = positive ? pos(rng) : u(rng);
+          NV_Ith_S(F[k], i) = v;
+          NV_Ith_S(L[k], i) = v;
+        }
+    };
+    const auto same = [&](int k, const char* what) {
+      for (sunindextype i = 0; i < n; ++i) {
+        const double l = NV_Ith_S(L[k], i);
+        ASSERT_NEAR(NV_Ith_S(F[k], i), l, 1e-15 * (1.0 + std::abs(l))) << what << " [" << i << "]";
+      }
+    };
+    const auto same_value = [&](double f, double l, const char* what) {
+      EXPECT_NEAR(f, l, 1e-14 * (1.0 + std::abs(l))) << what;
+    };
+    for (int rep = 0; rep < 20; ++rep) {
+      const double a = u(rng), b = u(rng);
+      // z = a x + b y: apart, z = x, z = y.
+      for (int out : {2, 0, 1}) {
+        fill(false);
+        N_VLinearSum(a, F[0], b, F[1], F[out]);
+        N_VLinearSum(a, L[0], b, L[1], L[out]);
+        same(out, "linear_sum");
+      }
+      for (int out : {1, 0}) {  // unary and binary element-wise kernels, apart and in place
+        fill(true);
+        N_VScale(a, F[0], F[out]);
+        N_VScale(a, L[0], L[out]);
+        same(out, "scale");
+        fill(true);
+        N_VProd(F[0], F[2], F[out]);
+        N_VProd(L[0], L[2], L[out]);
+        same(out, "prod");
+        fill(true);
+        N_VDiv(F[0], F[2], F[out]);
+        N_VDiv(L[0], L[2], L[out]);
+        same(out, "div");
+        fill(false);
+        N_VAbs(F[0], F[out]);
+        N_VAbs(L[0], L[out]);
+        same(out, "abs");
+        fill(true);
+        N_VInv(F[0], F[out]);
+        N_VInv(L[0], L[out]);
+        same(out, "inv");
+        fill(false);
+        N_VAddConst(F[0], b, F[out]);
+        N_VAddConst(L[0], b, L[out]);
+        same(out, "add_const");
+      }
+      N_VConst(a, F[3]);
+      N_VConst(a, L[3]);
+      same(3, "const");
+      fill(false);
+      same_value(N_VDotProd(F[0], F[1]), N_VDotProd(L[0], L[1]), "dot");
+      same_value(N_VMaxNorm(F[0]), N_VMaxNorm(L[0]), "max_norm");
+      same_value(N_VMin(F[0]), N_VMin(L[0]), "min");
+      same_value(N_VWrmsNorm(F[0], F[1]), N_VWrmsNorm(L[0], L[1]), "wrms_norm");
+      same_value(N_VWSqrSumLocal(F[0], F[1]), N_VWSqrSumLocal(L[0], L[1]), "wsqr_sum");
+      // z = sum c_k X_k for 1..5 terms, z apart and z = X_0 (the one alias SUNDIALS defines:
+      // its own kernel overwrites z first, so z = X_k for k > 0 is not a use it supports).
+      for (int nv = 1; nv <= 5; ++nv) {
+        for (int out : {5, 0}) {
+          fill(false);
+          double c[5];
+          for (double& ci : c) ci = u(rng);
+          ASSERT_EQ(N_VLinearCombination(nv, c, F, F[out]), 0);
+          ASSERT_EQ(N_VLinearCombination(nv, c, L, L[out]), 0);
+          same(out, "linear_combination");
+        }
+      }
+      // Z_k = a_k x + Y_k, Z apart from Y and Z = Y.
+      for (bool in_place : {false, true}) {
+        fill(false);
+        double c[2] = {a, b};
+        N_Vector FY[2] = {F[1], F[2]}, LY[2] = {L[1], L[2]};
+        N_Vector FZ[2] = {F[3], F[4]}, LZ[2] = {L[3], L[4]};
+        ASSERT_EQ(N_VScaleAddMulti(2, c, F[0], FY, in_place ? FY : FZ), 0);
+        ASSERT_EQ(N_VScaleAddMulti(2, c, L[0], LY, in_place ? LY : LZ), 0);
+        same(in_place ? 1 : 3, "scale_add_multi");
+        same(in_place ? 2 : 4, "scale_add_multi");
+      }
+    }
+    for (int k = 0; k < kVecs; ++k) {
+      N_VDestroy(F[k]);
+      N_VDestroy(L[k]);
+    }
+  }
+  SUNContext_Free(&ctx);
 }
 
 TEST(SimRun, InlinedVectorKernelsAgreeWithTheLibrarys) {

@@ -25,8 +25,14 @@ inline sunindextype size(N_Vector v) { return NV_LENGTH_S(v); }
 /// vectorised); other lengths take the generic loop.
 inline constexpr sunindextype kPlantSize = 12;
 
+// Always inlined: clang kept it out of line as a call per kernel, with the lambda called per
+// element (CVODE's N_VLinearSum was 19 % of a Case II run's instructions, 14 % inlined).
 template <typename F>
-inline void each(sunindextype n, F&& f) {
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((always_inline))
+#endif
+inline void
+each(sunindextype n, F&& f) {
   if (n == kPlantSize) {
     for (sunindextype i = 0; i < kPlantSize; ++i) f(i);
   } else {
@@ -34,47 +40,66 @@ inline void each(sunindextype n, F&& f) {
   }
 }
 
+/// z[i] = f(i), f reading the inputs' element i only. The 12-entry case computes into a local
+/// array first and then stores: z may be one of the inputs (SUNDIALS updates in place), so
+/// writing z[i] directly would order every store after the loads of the next element and keep
+/// the loop scalar; through the local copy it vectorises. Same operations, same results.
+template <typename F>
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((always_inline))
+#endif
+inline void
+map(sunindextype n, sunrealtype* z, F&& f) {
+  if (n == kPlantSize) {
+    sunrealtype t[kPlantSize];
+    for (sunindextype i = 0; i < kPlantSize; ++i) t[i] = f(i);
+    for (sunindextype i = 0; i < kPlantSize; ++i) z[i] = t[i];
+  } else {
+    for (sunindextype i = 0; i < n; ++i) z[i] = f(i);
+  }
+}
+
 inline void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
   const sunrealtype* xd = data(x);
   const sunrealtype* yd = data(y);
   sunrealtype* zd = data(z);
-  each(size(z), [&](sunindextype i) { zd[i] = a * xd[i] + b * yd[i]; });
+  map(size(z), zd, [&](sunindextype i) { return a * xd[i] + b * yd[i]; });
 }
 inline void constant(sunrealtype c, N_Vector z) {
   sunrealtype* zd = data(z);
-  each(size(z), [&](sunindextype i) { zd[i] = c; });
+  map(size(z), zd, [&](sunindextype) { return c; });
 }
 inline void prod(N_Vector x, N_Vector y, N_Vector z) {
   const sunrealtype* xd = data(x);
   const sunrealtype* yd = data(y);
   sunrealtype* zd = data(z);
-  each(size(z), [&](sunindextype i) { zd[i] = xd[i] * yd[i]; });
+  map(size(z), zd, [&](sunindextype i) { return xd[i] * yd[i]; });
 }
 inline void div(N_Vector x, N_Vector y, N_Vector z) {
   const sunrealtype* xd = data(x);
   const sunrealtype* yd = data(y);
   sunrealtype* zd = data(z);
-  each(size(z), [&](sunindextype i) { zd[i] = xd[i] / yd[i]; });
+  map(size(z), zd, [&](sunindextype i) { return xd[i] / yd[i]; });
 }
 inline void scale(sunrealtype c, N_Vector x, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
-  each(size(z), [&](sunindextype i) { zd[i] = c * xd[i]; });
+  map(size(z), zd, [&](sunindextype i) { return c * xd[i]; });
 }
 inline void abs(N_Vector x, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
-  each(size(z), [&](sunindextype i) { zd[i] = std::fabs(xd[i]); });
+  map(size(z), zd, [&](sunindextype i) { return std::fabs(xd[i]); });
 }
 inline void inv(N_Vector x, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
-  each(size(z), [&](sunindextype i) { zd[i] = 1.0 / xd[i]; });
+  map(size(z), zd, [&](sunindextype i) { return 1.0 / xd[i]; });
 }
 inline void add_const(N_Vector x, sunrealtype b, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
-  each(size(z), [&](sunindextype i) { zd[i] = xd[i] + b; });
+  map(size(z), zd, [&](sunindextype i) { return xd[i] + b; });
 }
 inline sunrealtype dot(N_Vector x, N_Vector y) {
   const sunrealtype* xd = data(x);
@@ -130,15 +155,24 @@ inline int linear_combination(int nv, sunrealtype* c, N_Vector* X, N_Vector z) {
   const sunrealtype* x[kMaxLocal];
   for (int k = 0; k < nv; ++k) x[k] = data(X[k]);
   sunrealtype* zd = data(z);
-  const auto row = [&](sunindextype i) {
+  if (size(z) == kPlantSize) {
+    // Term by term into a local sum, each term a 12-wide loop the compiler vectorises (the
+    // element-by-element form below has a run-time inner loop and was 18 % of an ERK run's
+    // instructions); the same operations per element in the same order, so the same result.
+    sunrealtype acc[kPlantSize];
+    for (sunindextype i = 0; i < kPlantSize; ++i) acc[i] = c[0] * x[0][i];
+    for (int k = 1; k < nv; ++k) {
+      const sunrealtype ck = c[k];
+      const sunrealtype* xk = x[k];
+      for (sunindextype i = 0; i < kPlantSize; ++i) acc[i] += ck * xk[i];
+    }
+    for (sunindextype i = 0; i < kPlantSize; ++i) zd[i] = acc[i];
+    return 0;
+  }
+  for (sunindextype i = 0, n = size(z); i < n; ++i) {
     sunrealtype s = c[0] * x[0][i];
     for (int k = 1; k < nv; ++k) s += c[k] * x[k][i];
     zd[i] = s;
-  };
-  if (size(z) == kPlantSize) {
-    for (sunindextype i = 0; i < kPlantSize; ++i) row(i);
-  } else {
-    for (sunindextype i = 0, n = size(z); i < n; ++i) row(i);
   }
   return 0;
 }
@@ -161,7 +195,7 @@ inline int scale_add_multi(int nv, sunrealtype* a, N_Vector x, N_Vector* Y, N_Ve
     const sunrealtype* yd = data(Y[k]);
     sunrealtype* zd = data(Z[k]);
     const sunrealtype ak = a[k];
-    each(n, [&](sunindextype i) { zd[i] = ak * xd[i] + yd[i]; });
+    map(n, zd, [&](sunindextype i) { return ak * xd[i] + yd[i]; });
   }
   return 0;
 }
