@@ -70,6 +70,11 @@ class ArkodeErkIntegrator final : public Integrator {
     check_setup("ERKStepSetTableName", ERKStepSetTableName(mem_.get(), s.erk_method.c_str()));
     check_setup("ERKStepSStolerances", ERKStepSStolerances(mem_.get(), s.rtol, s.atol));
     check_setup("ERKStepSetMaxNumSteps", ERKStepSetMaxNumSteps(mem_.get(), s.max_steps));
+    // Every tick ends on the stop time, where ARKODE still evaluates its interpolant (at
+    // tau ~ 4e-16 past the last step, which it shortens by 4 u to land inside tstop). The
+    // default cubic Hermite costs a 4-term combination there; the linear one gives the step's
+    // own end point to the same rounding with a 2-term sum. Nothing else reads the interpolant.
+    check_setup("ERKStepSetInterpolantDegree", ERKStepSetInterpolantDegree(mem_.get(), 1));
   }
 
   void reset(double t0_s, const StateD& x0, double step_hint_s) override {
