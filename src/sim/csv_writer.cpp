@@ -82,6 +82,29 @@ inline char* put2(char* p, unsigned v) {  // v < 100
   return p + 2;
 }
 
+/// The eight decimal digits of n < 10^8, most significant first, written to p[0..7]. On a
+/// little-endian machine all eight at once in one 64-bit word (two lanes of four digits, split
+/// into pairs and then into single digits by multiply-shift divisions that stay inside their
+/// lanes: v / 100 = (v * 5243) >> 19 for v < 43699, v / 10 = (v * 103) >> 10 for v < 179):
+/// about a third of the instructions of four pair lookups with their divisions.
+inline void put8(char* p, unsigned n) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  const std::uint64_t x = (n / 10000U) | (static_cast<std::uint64_t>(n % 10000U) << 32);
+  const std::uint64_t h = ((x * 5243U) >> 19) & 0x0000007F0000007FULL;     // lanes / 100
+  const std::uint64_t pairs = h | ((x - h * 100U) << 16);                  // 16-bit lanes < 100
+  const std::uint64_t t = ((pairs * 103U) >> 10) & 0x000F000F000F000FULL;  // lanes / 10
+  const std::uint64_t digits = t | ((pairs - t * 10U) << 8);               // bytes < 10
+  const std::uint64_t ascii = digits + 0x3030303030303030ULL;
+  std::memcpy(p, &ascii, 8);
+#else
+  const unsigned hi4 = n / 10000U, lo4 = n % 10000U;
+  put2(p, hi4 / 100U);
+  put2(p + 2, hi4 % 100U);
+  put2(p + 4, lo4 / 100U);
+  put2(p + 6, lo4 % 100U);
+#endif
+}
+
 /// p[0] = '.', p[1..9] nine digits, p[1] != '0' or a later one not '0': the length of ".ddd"
 /// with the trailing zeros dropped. Branch-free: the last eight digits as one little-endian
 /// word, the highest byte that is not '0' found with a count of leading zero bits.
@@ -158,12 +181,7 @@ char* write_sci10(char* p, double v) {
   if (rest != 0) {
     *p = '.';
     p[1] = static_cast<char>('0' + rest / 100000000U);
-    const unsigned lo = rest % 100000000U;
-    const unsigned hi4 = lo / 10000U, lo4 = lo % 10000U;
-    put2(p + 2, hi4 / 100U);
-    put2(p + 4, hi4 % 100U);
-    put2(p + 6, lo4 / 100U);
-    put2(p + 8, lo4 % 100U);
+    put8(p + 2, rest % 100000000U);
     p += fraction_length(p);
   }
   *p++ = 'e';
@@ -192,16 +210,11 @@ char* CsvWriter::format(char* p, double v) const {
       p = std::to_chars(p, p + 10, ip).ptr;
     }
     if (fp != 0) {
-      // The nine decimals as one digit and four pairs (independent divisions), then the
-      // trailing zeros dropped (fp != 0: at least one digit stays).
+      // The nine decimals as one digit and eight at once (put8), then the trailing zeros
+      // dropped (fp != 0: at least one digit stays).
       *p = '.';
       p[1] = static_cast<char>('0' + fp / 100000000U);
-      const unsigned lo = fp % 100000000U;
-      const unsigned hi4 = lo / 10000U, lo4 = lo % 10000U;
-      put2(p + 2, hi4 / 100U);
-      put2(p + 4, hi4 % 100U);
-      put2(p + 6, lo4 / 100U);
-      put2(p + 8, lo4 % 100U);
+      put8(p + 2, fp % 100000000U);
       p += fraction_length(p);
     }
   } else if (!std::isfinite(v)) {
