@@ -17,11 +17,15 @@ namespace smcmpc {
 namespace detail {
 
 /// `v` formatted like an ostream with precision `precision` (printf's %.<precision>g), for
-/// diagnostic messages. Construction time only.
+/// diagnostic messages. Construction time only. The text is what snprintf left in the buffer,
+/// not its return value: newlib-nano without `-u _printf_float` (a microcontroller build)
+/// writes nothing for %g and returned a length of hundreds of megabytes on a Cortex-M7, which
+/// std::string then tried to allocate (tests/embedded/run.sh); there the number is left out.
 inline std::string fmt(double v, int precision = 4) {
-  char buf[48];
-  const int n = std::snprintf(buf, sizeof buf, "%.*g", precision, v);
-  return std::string(buf, n > 0 ? static_cast<std::size_t>(n) : 0u);
+  char buf[48] = {};
+  std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+  buf[sizeof buf - 1] = '\0';
+  return std::string(buf);
 }
 
 /// Appends an issue when `value` is not finite; returns true when it is finite.
