@@ -156,12 +156,7 @@ class CvodeIntegrator final : public Integrator {
  private:
   static int rhs_cb(compat::real t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<CvodeIntegrator*>(user);
-    const Eigen::Map<const StateD> x(N_VGetArrayPointer(y));
-    Eigen::Map<StateD> dx(N_VGetArrayPointer(ydot));
-    self->sys_.rhs(t, x, self->dx_);
-    dx = self->dx_;
-    // A non-finite derivative is a recoverable failure: CVODE retries with a smaller step.
-    return all_finite(self->dx_) ? 0 : 1;
+    return serial_kernels::call_rhs(self->sys_, t, y, ydot, self->dx_);
   }
 
   static void on_error(const char* function, const char* message, void* user) {

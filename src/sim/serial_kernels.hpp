@@ -16,6 +16,8 @@
 
 #include <cmath>
 
+#include "sim/integrator.hpp"
+
 namespace smcmpc::sim::serial_kernels {
 
 inline sunrealtype* data(N_Vector v) { return NV_DATA_S(v); }
@@ -198,6 +200,18 @@ inline int scale_add_multi(int nv, sunrealtype* a, N_Vector x, N_Vector* Y, N_Ve
     map(n, zd, [&](sunindextype i) { return ak * xd[i] + yd[i]; });
   }
   return 0;
+}
+
+/// The body of CVODE's and ARKODE's right-hand-side callback: sys.rhs at (t, y) into ydot,
+/// through `scratch`; 1 (a recoverable failure: the solver retries smaller) for a non-finite
+/// derivative. The vectors are serial (NV_DATA_S, no call through the ops table), and the
+/// finiteness test is one vectorised pass: 0 * d is 0 for every finite d and NaN for NaN or
+/// +-inf, so the sum is 0 exactly when every entry is finite.
+inline int call_rhs(OdeSystem& sys, sunrealtype t, N_Vector y, N_Vector ydot, StateD& scratch) {
+  const Eigen::Map<const StateD> x(NV_DATA_S(y));
+  sys.rhs(t, x, scratch);
+  Eigen::Map<StateD>(NV_DATA_S(ydot)) = scratch;
+  return (scratch * 0.0).sum() == 0.0 ? 0 : 1;
 }
 
 /// Installs the kernels above in v's ops table (clones made afterwards copy it).
