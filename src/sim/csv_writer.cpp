@@ -190,43 +190,54 @@ char* write_sci10(char* p, double v) {
 }
 }  // namespace
 
-char* CsvWriter::format(char* p, double v) const {
+// The common fields (zero, and the fixed-point range that holds most of a log) inline in the
+// row loop; the rest (to_chars, the 128-bit scientific path, NaN and inf) out of line, so that
+// the loop does not pay their register saves on every field (13 of a field's ~88 instructions).
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((noinline))
+#endif
+char* CsvWriter::format_rare(char* p, double v) const {
   const double a = std::fabs(v);
-  if (v == 0.0) {
-    *p++ = '0';
-  } else if (a >= 1e-4 && a < 1e9) {
-    // Fixed point with 9 decimals, trailing zeros dropped: integer arithmetic, much faster than
-    // to_chars(general). 1e-9 absolute resolution, at least 5 significant digits here.
-    // a * 1e9 < 1e18 fits a long long; + 0.5 and truncation round half up (a > 0).
-    const auto scaled = static_cast<unsigned long long>(static_cast<long long>(a * 1e9 + 0.5));
-    const auto ip = static_cast<unsigned>(scaled / 1000000000ULL);
-    const auto fp = static_cast<unsigned>(scaled % 1000000000ULL);
-    if (v < 0) *p++ = '-';
-    if (ip < 10) {
-      *p++ = static_cast<char>('0' + ip);
-    } else if (ip < 100) {
-      p = put2(p, ip);
-    } else {
-      p = std::to_chars(p, p + 10, ip).ptr;
-    }
-    if (fp != 0) {
-      // The nine decimals as one digit and eight at once (put8), then the trailing zeros
-      // dropped (fp != 0: at least one digit stays).
-      *p = '.';
-      p[1] = static_cast<char>('0' + fp / 100000000U);
-      put8(p + 2, fp % 100000000U);
-      p += fraction_length(p);
-    }
-  } else if (!std::isfinite(v)) {
+  if (!std::isfinite(v)) {
     const char* s = std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
     const std::size_t n = std::strlen(s);
     std::memcpy(p, s, n);
-    p += n;
+    return p + n;
+  }
+  char* q = (digits_ == 10 && a >= kSciMin && a < 1e-4) ? write_sci10(p, v) : nullptr;
+  return q != nullptr
+             ? q
+             : std::to_chars(p, p + kMaxFieldChars, v, std::chars_format::general, digits_).ptr;
+}
+
+inline char* CsvWriter::format(char* p, double v) const {
+  const double a = std::fabs(v);
+  if (v == 0.0) {
+    *p++ = '0';
+    return p;
+  }
+  if (!(a >= 1e-4 && a < 1e9)) return format_rare(p, v);
+  // Fixed point with 9 decimals, trailing zeros dropped: integer arithmetic, much faster than
+  // to_chars(general). 1e-9 absolute resolution, at least 5 significant digits here.
+  // a * 1e9 < 1e18 fits a long long; + 0.5 and truncation round half up (a > 0).
+  const auto scaled = static_cast<unsigned long long>(static_cast<long long>(a * 1e9 + 0.5));
+  const auto ip = static_cast<unsigned>(scaled / 1000000000ULL);
+  const auto fp = static_cast<unsigned>(scaled % 1000000000ULL);
+  if (v < 0) *p++ = '-';
+  if (ip < 10) {
+    *p++ = static_cast<char>('0' + ip);
+  } else if (ip < 100) {
+    p = put2(p, ip);
   } else {
-    char* q = (digits_ == 10 && a >= kSciMin && a < 1e-4) ? write_sci10(p, v) : nullptr;
-    p = q != nullptr
-            ? q
-            : std::to_chars(p, p + kMaxFieldChars, v, std::chars_format::general, digits_).ptr;
+    p = std::to_chars(p, p + 10, ip).ptr;
+  }
+  if (fp != 0) {
+    // The nine decimals as one digit and eight at once (put8), then the trailing zeros
+    // dropped (fp != 0: at least one digit stays).
+    *p = '.';
+    p[1] = static_cast<char>('0' + fp / 100000000U);
+    put8(p + 2, fp % 100000000U);
+    p += fraction_length(p);
   }
   return p;
 }
@@ -243,13 +254,17 @@ void CsvWriter::fields(const double* v, int n) {
   for (int start = 0; start < n; start += kChunk) {
     const int end = std::min(n, start + kChunk);
     reserve(static_cast<std::size_t>(end - start) * (kMaxFieldChars + 1));
-    char* p = buf_.get() + used_;
+    char* const base = buf_.get();
+    char* p = base + used_;
+    // The row-start flag in a local: as a member it is reloaded after every store through p.
+    bool first = row_start_;
     for (int i = start; i < end; ++i) {
-      if (!row_start_) *p++ = ',';
-      row_start_ = false;
+      if (!first) *p++ = ',';
+      first = false;
       p = format(p, v[i]);
     }
-    used_ = static_cast<std::size_t>(p - buf_.get());
+    row_start_ = first;
+    used_ = static_cast<std::size_t>(p - base);
   }
 }
 

@@ -43,6 +43,8 @@ class CsvWriter {
   void reserve(std::size_t n);
   /// Writes v at `p` (room for kMaxFieldChars reserved) and returns the end.
   char* format(char* p, double v) const;
+  /// format() for what is not 0 or in [1e-4, 1e9): NaN, inf, to_chars and the scientific path.
+  char* format_rare(char* p, double v) const;
   void write_out();
   std::string path_;
   std::FILE* file_ = nullptr;
