@@ -26,6 +26,7 @@
 
 #include <gtest/gtest.h>
 
+#include "child_process.hpp"
 #include "sim/fly_cli.hpp"
 
 #ifndef SMCMPC_FLY_EXE
@@ -185,18 +186,9 @@ TEST(FlyCli, RejectsBadValuesByName) {
 // ----------------------------------------------------------------------------------------------
 // The binary, as a child process.
 
-struct Proc {
-  int exit_code = -1;  ///< -1 if it did not exit normally
-  int term_signal = 0;
-  std::string out, err;
-};
+using Proc = test::ChildResult;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string slurp(const fs::path& p) { return test::slurp_file(p); }
 
 /// A fresh folder under the test temp dir.
 fs::path scratch(const std::string& name) {
@@ -213,41 +205,10 @@ struct Launch {
 
 /// Starts smcmpc-fly with stdout/stderr to files in `dir`; returns the pid.
 pid_t start(const Launch& l, const fs::path& dir) {
-  const std::string out = (dir / "stdout.txt").string(), err = (dir / "stderr.txt").string();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fo < 0 || fe < 0) _exit(127);
-    dup2(fo, 1);
-    dup2(fe, 2);
-    if (l.file_size_limit != RLIM_INFINITY) {
-      const rlimit lim{l.file_size_limit, l.file_size_limit};
-      setrlimit(RLIMIT_FSIZE, &lim);
-      signal(SIGXFSZ, SIG_IGN);  // writes past the limit fail with EFBIG instead of killing
-    }
-    std::vector<char*> argv;
-    static std::string exe = SMCMPC_FLY_EXE;
-    argv.push_back(exe.data());
-    std::vector<std::string> args = l.args;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(exe.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
+  return test::start_child({SMCMPC_FLY_EXE, l.args, l.file_size_limit, {}}, dir);
 }
 
-Proc finish(pid_t pid, const fs::path& dir) {
-  Proc p;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (WIFEXITED(status)) p.exit_code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) p.term_signal = WTERMSIG(status);
-  p.out = slurp(dir / "stdout.txt");
-  p.err = slurp(dir / "stderr.txt");
-  return p;
-}
+Proc finish(pid_t pid, const fs::path& dir) { return test::finish_child(pid, dir); }
 
 Proc fly(const Launch& l, const fs::path& dir) { return finish(start(l, dir), dir); }
 

@@ -24,6 +24,7 @@
 
 #include <gtest/gtest.h>
 
+#include "child_process.hpp"
 #include "sim/sweep.hpp"
 #include "sim/sweep_cli.hpp"
 
@@ -479,47 +480,19 @@ TEST(SweepCli, Merge) {
 
 #ifdef SMCMPC_SWEEP_EXE
 
-struct Proc {
-  int exit_code = -1;
-  int term_signal = 0;
-  std::string out, err;
-};
+using Proc = smcmpc::test::ChildResult;
 
 pid_t start(const std::vector<std::string>& args, const fs::path& log_dir) {
-  const std::string out = (log_dir / "stdout.txt").string(),
-                    err = (log_dir / "stderr.txt").string();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fo < 0 || fe < 0) _exit(127);
-    dup2(fo, 1);
-    dup2(fe, 2);
-    // No Slurm variables from an enclosing job: the shard comes from the flags.
-    unsetenv("SLURM_ARRAY_TASK_ID");
-    unsetenv("SLURM_ARRAY_TASK_COUNT");
-    unsetenv("SLURM_CPUS_PER_TASK");
-    std::vector<std::string> a = args;
-    static std::string exe = SMCMPC_SWEEP_EXE;
-    std::vector<char*> argv = {exe.data()};
-    for (auto& s : a) argv.push_back(s.data());
-    argv.push_back(nullptr);
-    execv(exe.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
+  // No Slurm variables from an enclosing job: the shard comes from the flags.
+  return smcmpc::test::start_child(
+      {SMCMPC_SWEEP_EXE,
+       args,
+       RLIM_INFINITY,
+       {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT", "SLURM_CPUS_PER_TASK"}},
+      log_dir);
 }
 
-Proc finish(pid_t pid, const fs::path& log_dir) {
-  Proc p;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (WIFEXITED(status)) p.exit_code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) p.term_signal = WTERMSIG(status);
-  p.out = slurp(log_dir / "stdout.txt");
-  p.err = slurp(log_dir / "stderr.txt");
-  return p;
-}
+Proc finish(pid_t pid, const fs::path& log_dir) { return smcmpc::test::finish_child(pid, log_dir); }
 
 Proc sweep(const std::vector<std::string>& args, const fs::path& log_dir) {
   return finish(start(args, log_dir), log_dir);
