@@ -65,6 +65,13 @@ inline void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_V
   const sunrealtype* xd = data(x);
   const sunrealtype* yd = data(y);
   sunrealtype* zd = data(z);
+  // CVODE's corrector calls it mostly with a coefficient of 1 or -1 (x + y, x - y, x + b y):
+  // 1 * v is v exactly, so dropping that product changes no bit and saves a multiply a lane.
+  if (a == 1.0) {
+    if (b == 1.0) return map(size(z), zd, [&](sunindextype i) { return xd[i] + yd[i]; });
+    if (b == -1.0) return map(size(z), zd, [&](sunindextype i) { return xd[i] - yd[i]; });
+    return map(size(z), zd, [&](sunindextype i) { return xd[i] + b * yd[i]; });
+  }
   map(size(z), zd, [&](sunindextype i) { return a * xd[i] + b * yd[i]; });
 }
 inline void constant(sunrealtype c, N_Vector z) {
