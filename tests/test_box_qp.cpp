@@ -506,6 +506,44 @@ TEST(BoxQpBadInput, GarbageWarmStart) {
   }
 }
 
+TEST(BoxQpBadInput, WarmStartWithGradientsOfDisparateScalesIsStillStationary) {
+  // Found by fuzz_box_qp (a CI run of 2026-12-18): gradient entries of 7e8 and 3e18 and a lower
+  // bound of -7e299. From 42 of the 343 warm starts below, the solve stopped with variable 2 on
+  // its upper bound against its gradient (residual 6.6e8 on variable 0) and called it kOk: the
+  // stationarity guard measured every residual against the largest |g_j|. Every kOk answer
+  // must now be the cold start's optimum, with a residual at rounding level of its own scale.
+  const double inf = std::numeric_limits<double>::infinity();
+  Eigen::Matrix3d H;
+  H << 10.117065392459486, 0, 0.43329688307176462, 0, 10.708129933833499, 0, 0.43329688307176462, 0,
+      10.804696880104689;
+  const Eigen::Vector3d g(-663193479.52941167, -2.8483943054992686e+18, 10),
+      l(-7.1640582607094383e+299, 0.573974609375, -inf),
+      u(1, 0.74117647058823533, 0.74117647058823533);
+  BoxQp<double, 3> ref;
+  ASSERT_EQ(ref.set_hessian(H), Status::kOk);
+  Eigen::Vector3d Ur, U;
+  ASSERT_EQ(ref.solve(g, l, u, Ur).status, Status::kOk);
+  EXPECT_NEAR(Ur(2), -0.96562606048515764, 1e-12);  // interior: its gradient vanishes
+  int ok = 0;
+  for (int a0 = -3; a0 <= 3; ++a0) {
+    for (int a1 = -3; a1 <= 3; ++a1) {
+      for (int a2 = -3; a2 <= 3; ++a2) {
+        BoxQp<double, 3> qp;
+        BoxQp<double, 3>::ActiveSet a;
+        a << a0, a1, a2;
+        qp.set_active_set(a);
+        ASSERT_EQ(qp.set_hessian(H), Status::kOk);
+        const auto r = qp.solve(g, l, u, U);
+        if (r.status != Status::kOk) continue;  // an honest failure is allowed, a wrong kOk not
+        ++ok;
+        EXPECT_NEAR(U(2), Ur(2), 1e-9) << a0 << a1 << a2;
+        EXPECT_LE(r.kkt_residual, 1e-6) << a0 << a1 << a2;
+      }
+    }
+  }
+  EXPECT_GT(ok, 300);
+}
+
 TEST(BoxQpBadInput, IterationCapGivesAFeasiblePoint) {
   std::mt19937 rng(3);
   Q5::Settings s;

@@ -108,7 +108,7 @@ class BoxQpCore {
     ++solves_;
     const int cap = max_iter < 1 ? 1 : max_iter;  // x is written by the first pass
     Status st = solve_once(g, l, u, x, state, cap, iterations, kkt);
-    if (st == Status::kOk && !stationary(g, x, kkt)) {
+    if (st == Status::kOk && !stationary(g, x)) {
       // A warm start on a bound of huge magnitude (or a garbage working set) can leave the
       // subspace solve without significant digits: the multiplier test passes while a free
       // variable is not stationary. Found by fuzzing. Never report kOk for such a point; retry
@@ -123,7 +123,7 @@ class BoxQpCore {
         int more = 0;
         const Status sc = solve_once(g, l, u, x, state, cap - iterations, more, kkt);
         iterations += more;
-        if (sc == Status::kOk && stationary(g, x, kkt)) {
+        if (sc == Status::kOk && stationary(g, x)) {
           st = Status::kOk;
         } else if (!(objective(g, x) < objective(g, xw_))) {
           x = xw_;
@@ -136,17 +136,21 @@ class BoxQpCore {
   }
 
  private:
-  /// The reported KKT residual is small against the data's scale (sqrt(eps) relative: loose
-  /// enough for cond(H) up to 1e8 in double, tight enough to catch a lost subspace solve).
-  bool stationary(const Vec& g, const Vec& x, const S& kkt) const noexcept {
-    double scale = 1.0;  // plain values: also for AutoDiff scalars
-    const double hs = value_of(h_scale_);
+  /// Every variable's KKT residual (kkt_v_, from the last kkt_pass) is small against its own
+  /// scale, max(1, |g_i|, max|H| max|x|) (sqrt(eps) relative: loose enough for cond(H) up to
+  /// 1e8 in double, tight enough to catch a lost subspace solve). Per variable, not against the
+  /// largest |g_j|: with one gradient entry of 3e18 beside others of 7e8, a warm start left a
+  /// residual of 7e8 that the global scale accepted (found by fuzz_box_qp).
+  bool stationary(const Vec& g, const Vec& x) const noexcept {
+    double xmax = 0.0;  // plain values: also for AutoDiff scalars
+    for (int i = 0; i < m; ++i) xmax = std::max(xmax, std::abs(value_of(x(i))));
+    const double hx = value_of(h_scale_) * xmax;
+    const double tol = std::sqrt(ScalarTraits<S>::epsilon());
     for (int i = 0; i < m; ++i) {
-      scale = std::max(scale, std::abs(value_of(g(i))));
-      scale = std::max(scale, hs * std::abs(value_of(x(i))));
+      const double scale = std::max({1.0, std::abs(value_of(g(i))), hx});
+      if (!(value_of(kkt_v_(i)) <= tol * scale)) return false;
     }
-    const double eps = ScalarTraits<S>::epsilon();
-    return value_of(kkt) <= std::sqrt(eps) * scale;
+    return true;
   }
 
   /// 0.5 x'Hx + g'x (Eq. (61)'s cost without its constant), for choosing between two points.
@@ -398,6 +402,7 @@ class BoxQpCore {
       } else if (state[i] == kUpper) {
         v = gi;
       }
+      kkt_v_(i) = v;
       if (v > kkt) kkt = v;
       if (state[i] != kFree && state[i] != kFixed && v > worst_v) worst_v = v, worst = i;
     }
@@ -419,7 +424,8 @@ class BoxQpCore {
   Vec tmp_ = Vec::Zero();
   Vec e_ = Vec::Zero();
   Vec col_ = Vec::Zero();
-  Vec xw_ = Vec::Zero();  // the warm attempt's point while the cold retry runs
+  Vec xw_ = Vec::Zero();             // the warm attempt's point while the cold retry runs
+  mutable Vec kkt_v_ = Vec::Zero();  // each variable's KKT residual at the last kkt_pass
   std::array<int, m> fidx_{}, widx_{};
   S h_scale_ = S(1);
   S tiny_ = S(0);
