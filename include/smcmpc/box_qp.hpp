@@ -389,7 +389,7 @@ class BoxQpCore {
 
   /// One pass over grad_: the KKT residual (|grad| on free variables, the wrong-sign part on
   /// bound ones), the most violated bound multiplier and max |x|.
-  S kkt_pass(const Vec& x, const State& state, int& worst, S& worst_v, S& xmax) const noexcept {
+  S kkt_pass(const Vec& x, const State& state, int& worst, S& worst_v, S& xmax) noexcept {
     S kkt(0);
     for (int i = 0; i < m; ++i) {
       const S gi = grad_(i);
@@ -424,8 +424,8 @@ class BoxQpCore {
   Vec tmp_ = Vec::Zero();
   Vec e_ = Vec::Zero();
   Vec col_ = Vec::Zero();
-  Vec xw_ = Vec::Zero();             // the warm attempt's point while the cold retry runs
-  mutable Vec kkt_v_ = Vec::Zero();  // each variable's KKT residual at the last kkt_pass
+  Vec xw_ = Vec::Zero();     // the warm attempt's point while the cold retry runs
+  Vec kkt_v_ = Vec::Zero();  // each variable's KKT residual at the last kkt_pass
   std::array<int, m> fidx_{}, widx_{};
   S h_scale_ = S(1);
   S tiny_ = S(0);

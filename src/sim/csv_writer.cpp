@@ -85,8 +85,8 @@ inline char* put2(char* p, unsigned v) {  // v < 100
 /// The eight decimal digits of n < 10^8, most significant first, written to p[0..7]. On a
 /// little-endian machine all eight at once in one 64-bit word (two lanes of four digits, split
 /// into pairs and then into single digits by multiply-shift divisions that stay inside their
-/// lanes: v / 100 = (v * 5243) >> 19 for v < 43699, v / 10 = (v * 103) >> 10 for v < 179):
-/// about a third of the instructions of four pair lookups with their divisions.
+/// lanes: v / 100 = (v * 5243) >> 19 for v < 43699, v / 10 = (v * 103) >> 10 for v < 179)
+/// instead of four pair lookups with their divisions.
 inline void put8(char* p, unsigned n) {
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
   const std::uint64_t x = (n / 10000U) | (static_cast<std::uint64_t>(n % 10000U) << 32);

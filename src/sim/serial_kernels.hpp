@@ -1,15 +1,16 @@
 /// @file
-/// Faster kernels for the serial N_Vector that CVODE uses for the 12-state plant. Private to
-/// src/sim/cvode_integrator.cpp.
+/// Faster kernels for the serial N_Vector that CVODE and ARKODE use for the 12-state plant, and
+/// their shared right-hand-side callback body. Private to the harness (src/sim/*_integrator.cpp;
+/// tests/test_sim.cpp checks them).
 ///
 /// Why: CVODE spends most of a step in N_Vector operations (error weights, WRMS norms, the
 /// Nordsieck updates). On the 12-entry vectors here Debian's libsundials kernels cost
 /// 25-80 ns a call (N_VWrmsNorm about 80 ns), and CVODE's fused operations are off by default,
 /// so their generic fall-backs loop over N_VLinearSum. These replacements are the same
 /// arithmetic written as plain loops the compiler vectorises, plus the fused operations.
-/// They are installed in the ops table of the vector given to CVodeInit (the documented
-/// N_Vector extension point: every clone copies the table), so CVODE itself is unchanged.
-/// tests/test_sim.cpp checks them against the library's own kernels.
+/// They are installed in the ops table of the vector given to CVodeInit or ERKStepCreate (the
+/// documented N_Vector extension point: every clone copies the table), so CVODE itself is
+/// unchanged. tests/test_sim.cpp checks them against the library's own kernels.
 #pragma once
 
 #include <nvector/nvector_serial.h>
@@ -27,8 +28,8 @@ inline sunindextype size(N_Vector v) { return NV_LENGTH_S(v); }
 /// vectorised); other lengths take the generic loop.
 inline constexpr sunindextype kPlantSize = 12;
 
-// Always inlined: clang kept it out of line as a call per kernel, with the lambda called per
-// element (CVODE's N_VLinearSum was 19 % of a Case II run's instructions, 14 % inlined).
+// The reductions' loop (dot, max norm, weighted sum of squares; element-wise kernels use map()).
+// Always inlined: out of line, clang called the lambda once per element.
 template <typename F>
 #if defined(__GNUC__) || defined(__clang__)
 __attribute__((always_inline))
