@@ -560,7 +560,7 @@ TEST(SimCsv, SmallNumbersMatchToCharsGeneralTenDigits) {
   // CsvWriter writes |v| < 1e-4 with its own exact scientific formatter; std::to_chars (the
   // general format, 10 significant digits) is the independent reference, on a million
   // log-uniform values of both signs and the edges (powers of ten, values that round up to the
-  // next decade or to 1e-4, the smallest and largest handled).
+  // next decade or to 1e-4, ties, the smallest and largest handled).
   const std::string path = ::testing::TempDir() + "smcmpc_csv_sci.csv";
   std::vector<double> vals;
   std::uint64_t state = 0x2545F4914F6CDD1DULL;
@@ -580,6 +580,17 @@ TEST(SimCsv, SmallNumbersMatchToCharsGeneralTenDigits) {
     const double p10 = std::pow(10.0, d);
     for (double v : {p10, std::nextafter(p10, 0.0), std::nextafter(p10, 1.0), 9.9999999995 * p10,
                      9.99999999949 * p10, 9.9999999996 * p10, 1.00000000005 * p10}) {
+      vals.push_back(v);
+      vals.push_back(-v);
+    }
+  }
+  // Powers of two and small multiples of them: their scaled products can be exact ties
+  // (2^-15 * 10^14 = 3051757812.5, written 3.051757812e-05), which the fast product leaves to
+  // the exact one.
+  for (int j = 14; j <= 66; ++j) {
+    for (double f : {1.0, 3.0, 5.0, 7.0, 1.5, 1.25}) {
+      const double v = std::ldexp(f, -j);
+      if (v >= 1e-4) continue;  // the fixed-point range, not this formatter's
       vals.push_back(v);
       vals.push_back(-v);
     }
