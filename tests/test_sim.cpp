@@ -585,8 +585,8 @@ TEST(SimCsv, SmallNumbersMatchToCharsGeneralTenDigits) {
     }
   }
   // Powers of two and small multiples of them: their scaled products can be exact ties
-  // (2^-15 * 10^14 = 3051757812.5, written 3.051757812e-05), which the fast product leaves to
-  // the exact one.
+  // (2^-15 * 10^14 = 3051757812.5, written 3.051757812e-05: to even), which the log-uniform
+  // values above never are.
   for (int j = 14; j <= 66; ++j) {
     for (double f : {1.0, 3.0, 5.0, 7.0, 1.5, 1.25}) {
       const double v = std::ldexp(f, -j);

@@ -22,7 +22,7 @@ namespace {
 
 enum Class { kZero = 0, kFixed = 1, kSci = 2, kMixed = 3 };
 
-constexpr int kFieldsPerRow = 54;  // a smcmpc-fly log row's numeric fields, about
+constexpr int kFieldsPerRow = 53;  // a smcmpc-fly log row's numeric fields (all but status)
 constexpr int kRows = 4000;
 
 std::vector<double> values(Class c) {
