@@ -458,8 +458,8 @@ TEST(FlyBinary, NpyLogHoldsTheCsvValues) {
 TEST(FlyBinary, NpyLogOfAFailingRunHoldsEveryTick) {
   // As the CSV: the run that fails keeps every computed row, and the header says how many.
   const fs::path d = scratch("npy_fail");
-  const Proc p = fly({{"--duration", "3", "--quiet", "--rtol", "1e-13", "--atol", "1e-16", "--out",
-                       (d / "o").string(), "--format", "npy"}},
+  const Proc p = fly({{"--duration", "3", "--quiet", "--rtol", "1e-13", "--atol", "1e-16",
+                       "--no-jump-refresh", "--out", (d / "o").string(), "--format", "npy"}},
                      d);
   EXPECT_EQ(p.exit_code, 1);
   const auto j = nlohmann::json::parse(slurp(d / "o" / "helix.json"));
@@ -484,11 +484,12 @@ TEST(FlyBinary, ArkodeErkRunWritesItsIntegrator) {
 }
 
 TEST(FlyBinary, CvodeFailureExitsOneAndKeepsEveryRow) {
-  // rtol 1e-13 / atol 1e-16 is accepted (>= 1e-15 relative) but CVODE cannot meet it: the error
-  // test fails repeatedly a few hundred ticks in.
+  // rtol 1e-13 / atol 1e-16 is accepted (>= 1e-15 relative) but CVODE without the refresh of
+  // its derivative at the input jumps cannot meet it: the error test fails repeatedly a few
+  // hundred ticks in (with the refresh it flies: the next test).
   const fs::path d = scratch("cvode");
-  const Proc p = fly({{"--duration", "3", "--quiet", "--rtol", "1e-13", "--atol", "1e-16", "--out",
-                       (d / "o").string()}},
+  const Proc p = fly({{"--duration", "3", "--quiet", "--rtol", "1e-13", "--atol", "1e-16",
+                       "--no-jump-refresh", "--out", (d / "o").string()}},
                      d);
   EXPECT_EQ(p.exit_code, 1);
   expect_one_line(p.err);
@@ -500,6 +501,22 @@ TEST(FlyBinary, CvodeFailureExitsOneAndKeepsEveryRow) {
   EXPECT_GT(ticks, 10);
   EXPECT_LT(ticks, 3000);
   EXPECT_EQ(data_rows(slurp(d / "o" / "helix.csv")), ticks);  // every computed row is there
+}
+
+TEST(FlyBinary, CvodeWithTheJumpRefreshMeetsATightTolerance) {
+  // The run above, with the default refresh of CVODE's derivative at every tick: the error
+  // test no longer meets the old input's slope, and the run flies all 3000 ticks; the JSON
+  // says how often the history was refreshed (every tick but the first, which starts CVODE).
+  const fs::path d = scratch("cvode_refresh");
+  const Proc p = fly({{"--duration", "3", "--quiet", "--rtol", "1e-13", "--atol", "1e-16", "--out",
+                       (d / "o").string(), "--format", "npy"}},
+                     d);
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  const auto j = nlohmann::json::parse(slurp(d / "o" / "helix.json"));
+  EXPECT_EQ(j["ok"], true);
+  EXPECT_EQ(j["config"]["refresh_at_input_jumps"], true);
+  EXPECT_EQ(j["stats"]["ticks"].get<long>(), 3000);
+  EXPECT_EQ(j["stats"]["integrator_refreshes"].get<long>(), 2999);
 }
 
 TEST(FlyBinary, FullDiskExitsOne) {

@@ -25,8 +25,10 @@ class FakeIntegrator final : public Integrator {
     log.push_back("reset " + std::to_string(t0) + " hint " + std::to_string(hint));
     t_ = t0;
   }
+  void input_jumped() override {
+    log.push_back("jumped " + std::to_string(t_) + " end " + std::to_string(v_.segment_end_s()));
+  }
   void advance_to(double t_out, StateD& x) override {
-    (void)v_;
     log.push_back("to " + std::to_string(t_out));
     x(0) += t_out - t_;
     t_ = t_out;
@@ -73,7 +75,7 @@ TEST(Scheduler, TicksOuterStepsAndJumps) {
   Vehicle veh(vp, dist, 1e-3);
   FakeIntegrator integ(veh);
   StateD x = StateD::Zero();
-  for (long k = 0; k < s.ticks(); ++k) s.advance(k, k == 0, integ, veh, x);
+  for (long k = 0; k < s.ticks(); ++k) s.advance(k, k == 0, false, integ, veh, x);
   const std::vector<std::string> want = {"reset 0.000000 hint 0.001000",
                                          "to 0.001000",  // tick 0: the first start
                                          "to 0.002000",  // tick 1: no restart
@@ -85,6 +87,34 @@ TEST(Scheduler, TicksOuterStepsAndJumps) {
                                          "to 0.005000"};
   EXPECT_EQ(integ.log, want);
   EXPECT_DOUBLE_EQ(x(0), 0.005);
+}
+
+TEST(Scheduler, InputJumpIsPassedOnOnceAfterTheSegmentEndUnlessItRestarts) {
+  // The same schedule, the held input jumping at every tick: input_jumped() comes after the
+  // first segment's end is set (so the refreshed derivative is the new segment's) and before
+  // its advance, once a tick, also when a jump inside the tick splits it; not where the tick
+  // restarts (the first tick, and the breakpoint on tick 3).
+  const Kinked traj({0.0, 2.4e-3, 3e-3 + 1e-12, 1.0});
+  const PaperDisturbance<double> dist;
+  TickSchedule s(1000.0, 10, 0.0055, traj, dist);
+  const VehicleParams vp;
+  Vehicle veh(vp, dist, 1e-3);
+  FakeIntegrator integ(veh);
+  StateD x = StateD::Zero();
+  for (long k = 0; k < s.ticks(); ++k) s.advance(k, k == 0, true, integ, veh, x);
+  const std::vector<std::string> want = {"reset 0.000000 hint 0.001000",
+                                         "to 0.001000",  // tick 0: restarts, no refresh
+                                         "jumped 0.001000 end 0.002000",
+                                         "to 0.002000",
+                                         "jumped 0.002000 end 0.002400",
+                                         "to 0.002400",  // tick 2: refreshed once, then
+                                         "reset 0.002400 hint 0.000600",  // the jump restarts
+                                         "to 0.003000",
+                                         "reset 0.003000 hint 0.001000",  // tick 3: no refresh
+                                         "to 0.004000",
+                                         "jumped 0.004000 end 0.005000",
+                                         "to 0.005000"};
+  EXPECT_EQ(integ.log, want);
 }
 
 TEST(Scheduler, SegmentEndIsTheLeftLimitForTheDisturbance) {

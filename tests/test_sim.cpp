@@ -177,6 +177,113 @@ TEST(SimIntegrator, ArkodeErkTighterToleranceConverges) {
   EXPECT_LE(err_tight, err_default);
 }
 
+/// x' = u_k held over each 1 ms tick, a different slope per state and tick: the exact solution
+/// is piecewise linear, which every Adams and BDF order integrates without error.
+class HeldSlopes final : public OdeSystem {
+ public:
+  void rhs(double, const StateD&, StateD& dx) noexcept override {
+    dx = u;
+    ++calls;
+  }
+  static StateD slopes(long k) {
+    StateD s;
+    for (int i = 0; i < 12; ++i) s(i) = std::sin(0.7 * static_cast<double>(k) + i) * (1 + i);
+    return s;
+  }
+  StateD u = StateD::Zero();
+  long calls = 0;
+};
+
+/// Flies HeldSlopes' ticks with CVODE stopping at every tick and calling input_jumped() there.
+IntegratorStats fly_held_slopes(IntegratorKind kind, bool refresh, long ticks, double& err) {
+  HeldSlopes sys;
+  IntegratorSettings s;
+  s.kind = kind;
+  s.refresh_at_input_jumps = refresh;
+  auto integ = make_integrator(s, sys);
+  StateD x = StateD::Zero(), exact = StateD::Zero();
+  err = 0.0;
+  for (long k = 0; k < ticks; ++k) {
+    sys.u = HeldSlopes::slopes(k);
+    if (k == 0) {
+      integ->reset(0.0, x, 1e-3);
+    } else {
+      integ->input_jumped();
+    }
+    integ->advance_to(static_cast<double>(k + 1) / 1000.0, x);
+    exact += 1e-3 * sys.u;
+    err = std::max(err, (x - exact).cwiseAbs().maxCoeff());
+  }
+  IntegratorStats st = integ->stats();
+  EXPECT_EQ(st.rhs_evals, sys.calls);  // input_jumped()'s evaluations are counted
+  return st;
+}
+
+TEST(SimIntegrator, CvodeJumpRefreshIsExactOnHeldSlopes) {
+  // The refresh's premise: between two CVode calls the Nordsieck column zn1 that
+  // CVodeGetNonlinearSystemData hands out is h y' with h the last step (CVodeGetLastStep).
+  // If it were scaled by another step, or were not CVODE's own vector, the predicted slope
+  // after the refresh would be wrong and the error test would fail on this problem, whose
+  // solution is piecewise linear: with the refresh every tick is one exact step after the
+  // first few. Without it CVODE meets each jump in its error test.
+  for (const IntegratorKind kind : {IntegratorKind::kCvodeAdams, IntegratorKind::kCvodeBdf}) {
+    double err_on = 0, err_off = 0;
+    const IntegratorStats on = fly_held_slopes(kind, true, 400, err_on);
+    const IntegratorStats off = fly_held_slopes(kind, false, 400, err_off);
+    EXPECT_LT(err_on, 1e-13) << to_string(kind);
+    EXPECT_EQ(on.error_test_failures, 0) << to_string(kind);
+    EXPECT_EQ(on.refreshes, 399) << to_string(kind);
+    EXPECT_LE(on.steps, 400 + 20) << to_string(kind);  // the start, then one step a tick
+    EXPECT_GT(off.error_test_failures, 100) << to_string(kind);
+    EXPECT_EQ(off.refreshes, 0) << to_string(kind);
+    EXPECT_GT(off.steps, on.steps) << to_string(kind);
+  }
+}
+
+TEST(SimIntegrator, CvodeJumpRefreshMatchesRk4OnZohWobble) {
+  // The plant, the rotor speeds changing every tick, CVODE kept across the ticks with its
+  // history refreshed (what simulate() does), against RK4 at 0.1 ms: as close as the restarted
+  // CVODE of MatchesRk4OnZohWobble at the tight tolerance, and at the defaults with fewer
+  // steps and right-hand sides than without the refresh, at no loss of accuracy.
+  const StateD ref = fly(IntegratorKind::kRk4, 1500);
+  const double scale = ref.cwiseAbs().maxCoeff();
+  const auto q = QuadParams<double>::paper();
+  auto run = [&](bool refresh, double rtol, double atol, IntegratorStats& st) {
+    ZohPlant plant(q);
+    IntegratorSettings s;
+    s.rtol = rtol;
+    s.atol = atol;
+    s.refresh_at_input_jumps = refresh;
+    auto integ = make_integrator(s, plant);
+    StateD x = start_state();
+    for (long k = 0; k < 1500; ++k) {
+      plant.omega = wobble(q, k);
+      if (k == 0) {
+        integ->reset(0.0, x, 1e-3);
+      } else {
+        integ->input_jumped();
+      }
+      integ->advance_to(static_cast<double>(k + 1) / 1000.0, x);
+    }
+    st = integ->stats();
+    EXPECT_EQ(st.rhs_evals, plant.calls);
+    return (x - ref).cwiseAbs().maxCoeff();
+  };
+  IntegratorStats tight, on, off;
+  EXPECT_LT(run(true, 1e-10, 1e-12, tight), 1e-7 * scale);
+  const double err_on = run(true, 1e-6, 1e-9, on), err_off = run(false, 1e-6, 1e-9, off);
+  EXPECT_EQ(on.refreshes, 1499);
+  EXPECT_LT(on.steps, off.steps);
+  EXPECT_LT(on.rhs_evals, off.rhs_evals);
+  EXPECT_LT(on.error_test_failures, off.error_test_failures);
+  EXPECT_LT(err_on, 2 * err_off + 1e-9) << "on " << err_on << ", off " << err_off;
+  std::printf(
+      "ZOH wobble, CVODE defaults: refresh %ld steps %ld rhs %ld failures err %.3g; "
+      "none %ld steps %ld rhs %ld failures err %.3g\n",
+      on.steps, on.rhs_evals, on.error_test_failures, err_on, off.steps, off.rhs_evals,
+      off.error_test_failures, err_off);
+}
+
 TEST(SimIntegrator, ArkodeErkNeedsItsRestartAtEveryInputJump) {
   // Why simulate() restarts ERK at every tick (restarts_at_input_jumps()): Bogacki-Shampine is
   // FSAL, so without a restart the first stage of the step after a tick is the derivative at
@@ -884,7 +991,10 @@ TEST(SimRun, InlinedVectorKernelsAgreeWithTheLibrarys) {
   // src/sim/serial_kernels.hpp replaces libsundials' serial N_Vector kernels with the same
   // operations. Rounding differs in the last bits, which can flip a step-size decision, so
   // the two runs agree to the integration error, not bit for bit: at rtol 1e-6 to ~1e-6, and
-  // ever closer as the tolerance tightens.
+  // ever closer as the tolerance tightens. BDF restarts at every tick here: kept across the
+  // ticks (its default since the refresh at input jumps), one flipped decision makes the two
+  // runs two different 2 s integrations, 1.6e-5 apart at rtol 1e-6 where each is 1.8e-4 from a
+  // tight run, and this comparison would bound nothing but their errors.
   const FlightSetup setup = make_setup(Preset::kDigital);
   const WaypointTrajectory<double> traj;
   const PaperDisturbance<double> dist(1.0);  // on from 1 s: the disturbance path runs too
@@ -896,6 +1006,7 @@ TEST(SimRun, InlinedVectorKernelsAgreeWithTheLibrarys) {
       s.integrator.kind = kind;
       s.integrator.rtol = rtol;
       s.integrator.atol = 1e-3 * rtol;
+      s.restart_on_input_jumps = kind == IntegratorKind::kCvodeBdf;
       const RunResult fast = simulate(setup.cfg, traj, dist, s);
       s.integrator.fast_vector_kernels = false;
       const RunResult lib = simulate(setup.cfg, traj, dist, s);

@@ -96,6 +96,13 @@ class ArkodeErkIntegrator final : public Integrator {
     ++restarts_;
   }
 
+  void input_jumped() override {
+    // The stage stored at the end of the last step is f under the old input: restart from the
+    // state that step ended in (a copy: reset() writes y_).
+    const StateD x = Eigen::Map<const StateD>(N_VGetArrayPointer(y_.get()));
+    reset(t_, x, 0.0);
+  }
+
   void advance_to(double t_out_s, StateD& x) override {
     if (!(t_out_s > t_)) {
       throw IntegratorError(

@@ -71,6 +71,8 @@ class CvodeIntegrator final : public Integrator {
     // Before CVodeInit: CVODE's internal vectors are clones of y and copy its ops table.
     if (s.fast_vector_kernels) serial_kernels::install(y_.get());
     N_VConst(0.0, y_.get());
+    f_new_.reset(N_VClone(y_.get()));
+    if (!f_new_) fail_setup("N_VClone", -1);
     const bool bdf = s.kind == IntegratorKind::kCvodeBdf;
     mem_.reset(CVodeCreate(bdf ? CV_BDF : CV_ADAMS, ctx_.get()));
     if (!mem_) fail_setup("CVodeCreate", -1);
@@ -111,6 +113,42 @@ class CvodeIntegrator final : public Integrator {
     ++restarts_;
   }
 
+  void input_jumped() override {
+    if (!settings_.refresh_at_input_jumps) return;  // the error test meets the jump instead
+    long nst = 0;
+    CVodeGetNumSteps(mem_.get(), &nst);
+    if (nst == 0) return;  // (re)started here: CVODE takes y'(t0) = f(t0, y0) itself
+    // A multistep method keeps, in CVODE's Nordsieck array z, the solution's scaled
+    // derivatives at t_n: z[0] = y_n, z[1] = h y'_n, ..., z[q] = h^q y^(q)_n / q!. The held
+    // input jumps at t_n, so y' jumps, from f(t_n, y_n, u_old) (what z[1] holds) to
+    // f(t_n, y_n, u_new); y itself is continuous. Left alone, the next step's predictor
+    // extrapolates the old slope, its error test fails about one step in three, and CVODE
+    // retries smaller at a lower order (2.8 steps and 5.9 right-hand sides a tick on Case II).
+    // Replacing z[1] by h f(t_n, y_n, u_new) makes the history the one of a solution through
+    // the new slope; z[2..q] keep the old curvature, whose change across the jump is of order
+    // h * |df/dy| * |jump|, which the error test still measures. This costs one right-hand
+    // side and keeps CVODE's order and step size.
+    //
+    // CVodeGetNonlinearSystemData hands out CVODE's own vectors (it exists for user-supplied
+    // nonlinear solvers): between two CVode calls, tcur = t_n, ypred = z[0] = y_n and zn1 = z[1],
+    // scaled by the last step size h (CVodeGetLastStep). Writing zn1 between two calls is
+    // outside CVODE's documented use; tests/test_sim.cpp checks the premise on the SUNDIALS
+    // built against (z[1] == h f before a jump, to rounding) and the result against exact
+    // solutions (SimIntegrator.Cvode*InputJump*).
+    compat::real tn = 0.0, gamma = 0.0, rl1 = 0.0, h = 0.0;
+    N_Vector yn = nullptr, ycor = nullptr, fn = nullptr, zn1 = nullptr;
+    void* user = nullptr;
+    check_setup(
+        "CVodeGetNonlinearSystemData",
+        CVodeGetNonlinearSystemData(mem_.get(), &tn, &yn, &ycor, &fn, &gamma, &rl1, &zn1, &user));
+    check_setup("CVodeGetLastStep", CVodeGetLastStep(mem_.get(), &h));
+    ++refresh_rhs_;
+    // Non-finite: leave z[1] as it is; the next step's own evaluation fails and says where.
+    if (rhs_cb(tn, yn, f_new_.get(), this) != 0) return;
+    N_VScale(h, f_new_.get(), zn1);
+    ++refreshes_;
+  }
+
   void advance_to(double t_out_s, StateD& x) override {
     if (!(t_out_s > t_)) {
       throw IntegratorError(
@@ -146,10 +184,15 @@ class CvodeIntegrator final : public Integrator {
     CVodeGetNumErrTestFails(mem_.get(), &netf);
     CVodeGetNumNonlinSolvConvFails(mem_.get(), &nncf);
     s.steps += nst;
-    s.rhs_evals += nfe;
+    // CVODE counts neither input_jumped()'s evaluations nor (BDF) those of its difference-
+    // quotient Jacobian in nfe.
+    long nfe_jacobian = 0;
+    if (ls_) CVodeGetNumLinRhsEvals(mem_.get(), &nfe_jacobian);
+    s.rhs_evals += nfe + nfe_jacobian + refresh_rhs_;
     s.error_test_failures += netf;
     s.nonlinear_conv_failures += nncf;
     s.restarts = restarts_;
+    s.refreshes = refreshes_;
     return s;
   }
 
@@ -169,6 +212,7 @@ class CvodeIntegrator final : public Integrator {
     // CVodeReInit zeroes CVODE's counters: fold them in first.
     const IntegratorStats s = stats();
     base_ = s;
+    refresh_rhs_ = 0;  // now in base_
   }
 
   static std::string fmt(double v) {
@@ -192,12 +236,15 @@ class CvodeIntegrator final : public Integrator {
   StateD dx_ = StateD::Zero();
   double t_ = 0.0;
   long restarts_ = 0;
+  long refreshes_ = 0;
+  long refresh_rhs_ = 0;  ///< input_jumped()'s right-hand sides since the last CVodeReInit
   IntegratorStats base_;
   std::string last_error_;
   compat::detail::SinkHolder sink_{nullptr, nullptr};
   // Destroyed bottom-up: CVODE memory, solvers, matrix, vector, then the context.
   ContextPtr ctx_;
   VectorPtr y_;
+  VectorPtr f_new_;  ///< f(t_n, y_n) under the new input (input_jumped())
   MatrixPtr A_;
   LinSolPtr ls_;
   NonlinSolPtr nls_;

@@ -67,6 +67,7 @@ struct RawFlags {
               format = "csv";
   std::optional<double> inner_rate, outer_rate, duration, jr, rtol, atol, rk4_step;
   bool no_disturbance = false, quiet = false, restart_each = false, library_kernels = false;
+  bool keep_derivative = false;
   std::string out_dir, scenario;
   int log_every = 1, max_order = 0;
   long max_steps = 0;
@@ -92,9 +93,9 @@ void add_flags(CLI::App& app, RawFlags& f) {
                  "outer_rate_hz), --duration (sim.duration_s), --jr (the airframe's and the "
                  "plant's Jr_kgm2), --no-disturbance (disturbance type none; the wind stays), "
                  "--rtol, --atol, --integrator, --erk-method, --max-steps, --max-order, "
-                 "--rk4-step, --restart-at-input-jumps, --sundials-vector-kernels "
-                 "(sim.integrator / sim.restart_on_input_jumps). A bad file exits 2 with the "
-                 "JSON path. The output files are <name>.csv / <name>.json");
+                 "--rk4-step, --restart-at-input-jumps, --no-jump-refresh, "
+                 "--sundials-vector-kernels (sim.integrator / sim.restart_on_input_jumps). A bad "
+                 "file exits 2 with the JSON path. The output files are <name>.csv / <name>.json");
   app.add_option("--inner", f.inner_name,
                  "override the inner-loop mode: sampled (SMC once per tick, rotor speeds held) or "
                  "continuous (SMC evaluated in the right-hand side, MPC sampled). --preset paper "
@@ -136,6 +137,10 @@ void add_flags(CLI::App& app, RawFlags& f) {
   app.add_flag("--restart-at-input-jumps", f.restart_each,
                "CVodeReInit at every tick (sampled) or outer step (continuous), not only at the "
                "trajectory's breakpoints and the disturbance onset");
+  app.add_flag("--no-jump-refresh", f.keep_derivative,
+               "CVODE keeps the old input's derivative in its history at every jump of the held "
+               "input instead of replacing it by the new one (more steps, the same accuracy; "
+               "for comparison, docs/sim.md)");
   app.add_flag("--sundials-vector-kernels", f.library_kernels,
                "CVODE with libsundials' own serial vector kernels rather than the inlined ones "
                "(same arithmetic, slower; for comparison)");
@@ -185,6 +190,7 @@ void apply(const RawFlags& f, FlyOptions& o) {
   if (f.rk4_step) integ.rk4_step_s = *f.rk4_step;
   integ.max_order = f.max_order;
   integ.fast_vector_kernels = !f.library_kernels;
+  integ.refresh_at_input_jumps = !f.keep_derivative;
   if (f.max_steps > 0) integ.max_steps = f.max_steps;
   if (!f.integrator_name.empty() && !parse_integrator_kind(f.integrator_name, integ.kind)) {
     throw std::invalid_argument("--integrator: unknown integrator " + f.integrator_name);
@@ -236,6 +242,7 @@ void apply_scenario(const RawFlags& f, const CLI::App& app, FlyOptions& o) {
   if (f.rk4_step) integ["rk4_step_s"] = *f.rk4_step;
   if (given("--max-order")) integ["max_order"] = f.max_order;
   if (f.library_kernels) integ["fast_vector_kernels"] = false;
+  if (f.keep_derivative) integ["refresh_at_input_jumps"] = false;
   if (f.max_steps > 0) integ["max_steps"] = f.max_steps;
   if (!f.integrator_name.empty()) integ["kind"] = f.integrator_name;
   if (!f.erk_method.empty()) integ["erk_method"] = f.erk_method;

@@ -56,6 +56,12 @@ struct IntegratorSettings {
   /// of libsundials' serial ones: same arithmetic, about 1.5x faster runs on this 12-state
   /// plant. Off: the library's own kernels (for comparison; tests check they agree).
   bool fast_vector_kernels = true;
+  /// CVODE (Adams and BDF) at input_jumped(): replace the derivative column of its Nordsieck
+  /// history, h * y'(t), by h * f(t, y) under the new input (one right-hand side), instead of
+  /// leaving the old input's derivative there for the error test to find. Same accuracy, about
+  /// half the steps and right-hand sides on the 1 kHz sampled loop (docs/sim.md). Off: the
+  /// history is left as it was (the behaviour before 2026-12-19, for comparison).
+  bool refresh_at_input_jumps = true;
   /// ARKODE's Butcher table for kArkodeErk, by its ARKODE name (erk_methods() lists them).
   std::string erk_method = "ARKODE_BOGACKI_SHAMPINE_4_2_3";
   /// Check every value; empty when valid.
@@ -65,8 +71,10 @@ struct IntegratorSettings {
 /// Counters since construction.
 struct IntegratorStats {
   long steps = 0;      ///< internal steps (RK4: sub-steps)
-  long rhs_evals = 0;  ///< calls of OdeSystem::rhs (CVODE: includes the initial-step estimate)
+  long rhs_evals = 0;  ///< calls of OdeSystem::rhs (CVODE: the initial-step estimate and BDF's
+                       ///< difference-quotient Jacobian included)
   long restarts = 0;   ///< reset() calls (CVODE: CVodeReInit)
+  long refreshes = 0;  ///< input_jumped() calls that refreshed CVODE's history
   long error_test_failures = 0;
   long nonlinear_conv_failures = 0;
 };
@@ -92,6 +100,13 @@ class Integrator {
   /// step history, so nothing from before t0 is reused. `step_hint_s` > 0 suggests the first
   /// step (see IntegratorSettings::initial_step_s).
   virtual void reset(double t0_s, const StateD& x0, double step_hint_s = 0.0) = 0;
+  /// The right-hand side jumps at the current time (the held input changes: the rotor speeds or
+  /// the wind of the next tick); the state does not. Call it after the change and before the
+  /// next advance_to(). Cheaper than reset() for an integrator with a step history: CVODE
+  /// keeps its history and brings the derivative in it up to date
+  /// (IntegratorSettings::refresh_at_input_jumps); ARKODE ERK restarts, since the stage it
+  /// stored at the end of the last step belongs to the old input; RK4 keeps nothing.
+  virtual void input_jumped() = 0;
   /// Integrates from the current time to exactly t_out_s (> current time) and writes x(t_out).
   /// Throws IntegratorError on failure (the state then holds the last good solution).
   virtual void advance_to(double t_out_s, StateD& x) = 0;

@@ -551,6 +551,7 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
       i.number("initial_step_s", in.initial_step_s);
       i.integer("max_order", in.max_order);
       i.boolean("fast_vector_kernels", in.fast_vector_kernels);
+      i.boolean("refresh_at_input_jumps", in.refresh_at_input_jumps);
       i.string("erk_method", in.erk_method);
     });
     if (const json* x0 = o.get("x0")) read_x0(*x0, o.at("x0"), s.settings.x0);

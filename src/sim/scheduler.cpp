@@ -27,20 +27,25 @@ double TickSchedule::next_stop(double t_next) const noexcept {
              : t_next;
 }
 
-void TickSchedule::advance(long k, bool restart, Integrator& integ, Vehicle& vehicle, StateD& x) {
+void TickSchedule::advance(long k, bool restart, bool input_jumped, Integrator& integ,
+                           Vehicle& vehicle, StateD& x) {
   const double t = time_s(k), t_next = time_s(k + 1);
   while (next_jump_ < jumps_.size() && jumps_[next_jump_] <= t + kTimeEps_s) {
     restart = true;  // a jump exactly at this tick
     ++next_jump_;
   }
   if (restart) integ.reset(t, x, next_stop(t_next) - t);
+  bool refresh = input_jumped && !restart;  // a restart forgets the old input anyway
   while (next_jump_ < jumps_.size() && jumps_[next_jump_] < t_next - kTimeEps_s) {
     const double tj = jumps_[next_jump_++];
     vehicle.set_segment_end(tj);
+    if (refresh) integ.input_jumped();
+    refresh = false;
     integ.advance_to(tj, x);
     integ.reset(tj, x, next_stop(t_next) - tj);
   }
   vehicle.set_segment_end(t_next);
+  if (refresh) integ.input_jumped();
   integ.advance_to(t_next, x);
 }
 

@@ -36,8 +36,12 @@ class TickSchedule {
 
   /// Integrates `x` from tick k to tick k + 1 (call for k = 0, 1, ... in order). Restarts at
   /// t_k when `restart` or a jump lies on t_k, and stops and restarts at every jump inside the
-  /// tick; each segment's end goes to vehicle.set_segment_end() first. Throws IntegratorError.
-  void advance(long k, bool restart, Integrator& integ, Vehicle& vehicle, StateD& x);
+  /// tick; each segment's end goes to vehicle.set_segment_end() first. Without a restart at
+  /// t_k, `input_jumped` (the held input changed at t_k) calls integ.input_jumped() once the
+  /// first segment's end is set (the right-hand side it evaluates is the new segment's).
+  /// Throws IntegratorError.
+  void advance(long k, bool restart, bool input_jumped, Integrator& integ, Vehicle& vehicle,
+               StateD& x);
 
  private:
   double next_stop(double t_next) const noexcept;

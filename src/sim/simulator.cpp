@@ -27,10 +27,13 @@ StateD paper_initial_state() {
 
 bool restarts_at_input_jumps(const SimSettings& s) noexcept {
   // BDF's error test cannot step across the jump of the ZOH input at tight tolerances (at
-  // rtol <= 1e-8 it fails at the first ticks, h -> 1e-10). ARKODE's ERK would start the step
-  // after a jump from the derivative stored at its end (FSAL), which belongs to the old input;
-  // its restart keeps the step size, so it costs one right-hand side.
-  return s.restart_on_input_jumps || s.integrator.kind == IntegratorKind::kCvodeBdf ||
+  // rtol <= 1e-8 it fails at the first ticks, h -> 1e-10) unless the derivative in its history
+  // is refreshed at the jump (then it flies Case II at rtol 1e-10, 3x faster than restarted
+  // and 20x closer to the tight Adams run at the defaults: docs/sim.md). ARKODE's ERK would
+  // start the step after a jump from the derivative stored at its end (FSAL), which belongs to
+  // the old input; its restart keeps the step size, so it costs one right-hand side.
+  return s.restart_on_input_jumps ||
+         (s.integrator.kind == IntegratorKind::kCvodeBdf && !s.integrator.refresh_at_input_jumps) ||
          s.integrator.kind == IntegratorKind::kArkodeErk;
 }
 
@@ -170,20 +173,24 @@ RunResult simulate(const ControllerConfigD& cfg, const VehicleParams& vehicle,
       }
       const StateD& xm = plant.begin_tick(k, x);  // what the controller is fed
       bool restart = false;
+      bool jumped = gusts_jump;  // the held wind jumps at every tick
       if (profile) tp = Clock::now();
       Status status = Status::kOk;
       const bool due = schedule.outer_due(k);
       if (!continuous) {
         status = ctrl.step(t, xm, traj, rec.ctrl);
         plant.command(rec.ctrl.omega_rad_s);  // held until the next tick
-        // The rotor speeds jump here. CVODE always stops exactly at the tick; it restarts
-        // (CVodeReInit, back to order 1) only if asked: its error test sees the jump anyway, and
-        // restarting every tick costs more steps and accuracy (docs/sim.md).
+        // The rotor speeds jump here. CVODE always stops exactly at the tick and keeps its
+        // history across it, with the derivative in it brought up to the new rotor speeds
+        // (Integrator::input_jumped()); it restarts (CVodeReInit, back to order 1) only if
+        // asked, which costs more steps and accuracy (docs/sim.md).
+        jumped = true;
         restart = (k == 0) || restart_at_input_jumps;
       } else {
         if (due) {
-          status = ctrl.outer_step(t, xm, traj);         // MPC: new phi_r, theta_r from here on
-          restart = (k == 0) || restart_at_input_jumps;  // the RHS jumps with them
+          status = ctrl.outer_step(t, xm, traj);  // MPC: new phi_r, theta_r from here on
+          jumped = true;                          // the RHS jumps with them
+          restart = (k == 0) || restart_at_input_jumps;
         }
         const Status outer_status = status;
         status = detail::worse(status, ctrl.inner(t, xm, traj, rec.ctrl));
@@ -226,7 +233,7 @@ RunResult simulate(const ControllerConfigD& cfg, const VehicleParams& vehicle,
       // Integrate to the next tick, stopping (and restarting) at every discontinuity.
       if (profile) tp = Clock::now();
       const double t_next = schedule.time_s(k + 1);
-      schedule.advance(k, restart, *integ, plant, x);
+      schedule.advance(k, restart, jumped, *integ, plant, x);
       plant.end_tick();
       if (profile) st.integrator_time_s += seconds_since(tp);
       st.sim_time_s = t_next;

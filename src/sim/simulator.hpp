@@ -41,12 +41,14 @@ struct SimSettings {
   bool profile = false;  ///< time the controller, integrator and logging separately
   /// Restart the integrator (CVodeReInit) where the controller's output jumps: every tick in
   /// sampled mode, every outer step in continuous mode. Off by default: the integrator stops
-  /// exactly there either way, and CVODE's error test handles the jump at lower cost and with
-  /// a smaller global error than an order-1 restart every millisecond (see docs/sim.md).
-  /// Trajectory breakpoints and disturbance discontinuities always restart, and so does every
-  /// input jump with IntegratorKind::kCvodeBdf (its error test fails at the jump at tight
-  /// tolerances: at rtol <= 1e-8 the step shrinks to ~1e-10 s and the run fails) and with
-  /// IntegratorKind::kArkodeErk (see restarts_at_input_jumps()).
+  /// exactly there either way, and CVODE keeps its history across the jump with the derivative
+  /// in it brought up to the new input (IntegratorSettings::refresh_at_input_jumps), at lower
+  /// cost and with a smaller global error than an order-1 restart every millisecond (see
+  /// docs/sim.md). Trajectory breakpoints and disturbance discontinuities always restart, and
+  /// so does every input jump with IntegratorKind::kArkodeErk, and with
+  /// IntegratorKind::kCvodeBdf when refresh_at_input_jumps is off (its error test then fails at
+  /// the jump at tight tolerances: at rtol <= 1e-8 the step shrinks to ~1e-10 s and the run
+  /// fails); see restarts_at_input_jumps().
   bool restart_on_input_jumps = false;
   double divergence_limit_m = 1e3;  ///< |position| beyond this ends the run as failed
   /// Checked once per tick: when it reads true the run stops before the next tick, reports
@@ -57,7 +59,8 @@ struct SimSettings {
 };
 
 /// Whether simulate() restarts the integrator at every jump of the controller output with these
-/// settings: restart_on_input_jumps, or an integrator that needs it (CVODE BDF, ARKODE ERK).
+/// settings: restart_on_input_jumps, or an integrator that needs it (ARKODE ERK; CVODE BDF
+/// without the refresh of its history at the jumps).
 bool restarts_at_input_jumps(const SimSettings& s) noexcept;
 
 /// Everything known at one inner tick, after the controller ran (what the CSV log holds).

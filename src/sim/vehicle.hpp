@@ -149,6 +149,7 @@ class Vehicle final : public OdeSystem {
   /// The end of the current integration segment: at t >= it rhs() takes the left limit of the
   /// time-dependent inputs (a step that ends on a discontinuity never sees the value after it).
   void set_segment_end(double t_s) noexcept { segment_end_s_ = t_s; }
+  double segment_end_s() const noexcept { return segment_end_s_; }
   long rhs_calls() const noexcept { return calls_; }
 
  private:
