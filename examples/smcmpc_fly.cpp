@@ -153,6 +153,7 @@ int main(int argc, char** argv) {
   info.Jr_kgm2 = setup.cfg.quad.Jr_kgm2;
   info.integrator = settings.integrator;
   info.restart_on_input_jumps = restarts_at_input_jumps(settings);
+  info.profiled = settings.profile;
   if (paper_column) {
     info.paper_iae = info_case.paper_iae;
     info.paper_table = info_case.table;
@@ -206,11 +207,19 @@ int main(int argc, char** argv) {
       100.0 * s.envelope_limited_fraction, 100.0 * s.mixer_desaturated_fraction,
       s.rotor_delta_mean_rad_s, s.rotor_delta_p99_rad_s, s.position_error_rms_m,
       s.position_error_max_m);
-  std::printf(
-      "  wall %.3f s (%.0fx real time): controller %.3f s, integrator %.3f s (%ld steps, %ld rhs), "
-      "logging %.3f s\n",
-      s.wall_time_s, s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0, s.controller_time_s,
-      s.integrator_time_s, s.integrator.steps, s.rhs_evals, s.observer_time_s);
+  const double realtime = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0;
+  if (settings.profile) {
+    std::printf(
+        "  wall %.3f s (%.0fx real time): controller %.3f s, integrator %.3f s (%ld steps, %ld "
+        "rhs), logging %.3f s\n",
+        s.wall_time_s, realtime, s.controller_time_s, s.integrator_time_s, s.integrator.steps,
+        s.rhs_evals, s.observer_time_s);
+  } else {
+    std::printf(
+        "  wall %.3f s (%.0fx real time): integrator %ld steps, %ld rhs (--profile: where "
+        "the time goes)\n",
+        s.wall_time_s, realtime, s.integrator.steps, s.rhs_evals);
+  }
   if (s.non_ok_ticks > 0) {
     std::printf("  %ld ticks with a non-ok controller status (first: %s at t = %.3f s)\n",
                 s.non_ok_ticks, to_string(s.first_non_ok), s.first_non_ok_t_s);

@@ -470,6 +470,29 @@ TEST(FlyBinary, NpyLogOfAFailingRunHoldsEveryTick) {
   EXPECT_EQ(npy.data.size(), static_cast<std::size_t>(ticks) * npy.names.size());
 }
 
+TEST(FlyBinary, TimeBreakdownOnlyWithProfile) {
+  // The clock reads that split the run's time cost about 10 % of a CVODE run: off unless asked.
+  for (const bool profile : {false, true}) {
+    const fs::path d = scratch(profile ? "profiled" : "unprofiled");
+    std::vector<std::string> args = {"--duration", "0.5", "--quiet", "--out", (d / "o").string()};
+    if (profile) args.push_back("--profile");
+    const Proc p = fly({args}, d);
+    ASSERT_EQ(p.exit_code, 0) << p.err;
+    const auto j = nlohmann::json::parse(slurp(d / "o" / "helix.json"));
+    EXPECT_GT(j["wall_time_s"].get<double>(), 0.0);
+    if (profile) {
+      ASSERT_TRUE(j["time_breakdown_s"].is_object()) << j["time_breakdown_s"];
+      EXPECT_GT(j["time_breakdown_s"]["integrator"].get<double>(), 0.0);
+      EXPECT_GT(j["time_breakdown_s"]["controller"].get<double>(), 0.0);
+      EXPECT_LE(j["time_breakdown_s"]["integrator"].get<double>(), j["wall_time_s"].get<double>());
+      EXPECT_NE(p.out.find("logging"), std::string::npos) << p.out;
+    } else {
+      EXPECT_TRUE(j["time_breakdown_s"].is_null()) << j["time_breakdown_s"];
+      EXPECT_EQ(p.out.find("logging"), std::string::npos) << p.out;
+    }
+  }
+}
+
 TEST(FlyBinary, ArkodeErkRunWritesItsIntegrator) {
   const fs::path d = scratch("erk");
   const Proc p = fly({{"--case", "waypoints", "--duration", "0.5", "--quiet", "--integrator",

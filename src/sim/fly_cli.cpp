@@ -67,7 +67,7 @@ struct RawFlags {
               format = "csv";
   std::optional<double> inner_rate, outer_rate, duration, jr, rtol, atol, rk4_step;
   bool no_disturbance = false, quiet = false, restart_each = false, library_kernels = false;
-  bool keep_derivative = false;
+  bool keep_derivative = false, profile = false;
   std::string out_dir, scenario;
   int log_every = 1, max_order = 0;
   long max_steps = 0;
@@ -156,6 +156,10 @@ void add_flags(CLI::App& app, RawFlags& f) {
   app.add_option("--log-every", f.log_every, "write every n-th tick to the log, default 1")
       ->check(CLI::Range(1, 1000000));
   app.add_flag("--quiet", f.quiet, "no progress line");
+  app.add_flag("--profile", f.profile,
+               "time the controller, the integrator and the logging separately (printed and in "
+               "the JSON's time_breakdown_s): six clock reads a tick, about +10 % CPU on a CVODE "
+               "run and +25 % on RK4 at 1 ms");
 }
 
 /// Applies the parsed flags to the preset; throws (ConfigError, std::invalid_argument) naming
@@ -205,7 +209,7 @@ void apply(const RawFlags& f, FlyOptions& o) {
     throw std::invalid_argument("--duration x --inner-rate is " + fmt_g(ticks) +
                                 " ticks; at most 1e12");
   }
-  o.settings.profile = true;
+  o.settings.profile = f.profile;
   throw_if_invalid(o.settings.check());
   o.disturbance = !f.no_disturbance;
   o.quiet = f.quiet;
@@ -266,7 +270,7 @@ void apply_scenario(const RawFlags& f, const CLI::App& app, FlyOptions& o) {
   parse_preset(sc->preset, o.preset);
   o.setup = FlightSetup{sc->cfg, sc->inner_mode};
   o.settings = sc->settings;
-  o.settings.profile = true;
+  o.settings.profile = f.profile;
   o.disturbance = dynamic_cast<const NoDisturbance<double>*>(sc->disturbance.get()) == nullptr;
   o.scenario = std::move(sc);
   o.quiet = f.quiet;

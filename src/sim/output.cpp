@@ -204,15 +204,19 @@ nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
       {"error_test_failures", s.integrator.error_test_failures},
       {"nonlinear_conv_failures", s.integrator.nonlinear_conv_failures},
   };
-  const long outer = s.mpc_steps, inner_only = s.ticks - s.mpc_steps;
-  const double smc_per_tick =
-      inner_only > 0 ? (s.controller_time_s - s.controller_outer_ticks_time_s) / inner_only : 0.0;
-  j["time_breakdown_s"] = {
-      {"controller", s.controller_time_s},
-      {"controller_mpc_estimate", s.controller_outer_ticks_time_s - double(outer) * smc_per_tick},
-      {"controller_smc_mixer_estimate", double(s.ticks) * smc_per_tick},
-      {"integrator", s.integrator_time_s},
-      {"logging", s.observer_time_s}};
+  if (info.profiled) {
+    const long outer = s.mpc_steps, inner_only = s.ticks - s.mpc_steps;
+    const double smc_per_tick =
+        inner_only > 0 ? (s.controller_time_s - s.controller_outer_ticks_time_s) / inner_only : 0.0;
+    j["time_breakdown_s"] = {
+        {"controller", s.controller_time_s},
+        {"controller_mpc_estimate", s.controller_outer_ticks_time_s - double(outer) * smc_per_tick},
+        {"controller_smc_mixer_estimate", double(s.ticks) * smc_per_tick},
+        {"integrator", s.integrator_time_s},
+        {"logging", s.observer_time_s}};
+  } else {
+    j["time_breakdown_s"] = nullptr;  // not timed (smcmpc-fly --profile)
+  }
   j["config"] = {{"inner_mode", to_string(info.inner_mode)},
                  {"inner_rate_hz", info.inner_rate_hz},
                  {"outer_rate_hz", info.outer_rate_hz},

@@ -76,6 +76,7 @@ struct RunInfo {
   double Jr_kgm2 = 0;
   IntegratorSettings integrator;
   bool restart_on_input_jumps = false;
+  bool profiled = false;         ///< SimSettings::profile: time_breakdown_s is null without it
   std::optional<Iae> paper_iae;  ///< the paper's column, for the relative differences
   std::string paper_table;
   double u_min = -0.2, u_max = 0.2;  ///< MPC box, Eq. (62) (for the plots' constraint lines)
