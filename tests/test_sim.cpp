@@ -322,6 +322,31 @@ TEST(SimIntegrator, ArkodeErkNeedsItsRestartAtEveryInputJump) {
       << "without restarts: " << err[0] << ", with: " << err[1];
 }
 
+TEST(SimIntegrator, ArkodeErkInputJumpedIsARestart) {
+  // input_jumped() on ERK restarts it from where it is (its stored last stage belongs to the
+  // old input): the same result as the explicit restarts above, against RK4 at 0.1 ms.
+  const StateD ref = fly(IntegratorKind::kRk4, 600);
+  const auto q = QuadParams<double>::paper();
+  ZohPlant plant(q);
+  IntegratorSettings s;
+  s.kind = IntegratorKind::kArkodeErk;
+  s.rtol = 1e-10;
+  s.atol = 1e-12;
+  auto integ = make_integrator(s, plant);
+  StateD x = start_state();
+  for (long k = 0; k < 600; ++k) {
+    plant.omega = wobble(q, k);
+    if (k == 0) {
+      integ->reset(0.0, x, 1e-3);
+    } else {
+      integ->input_jumped();
+    }
+    integ->advance_to(static_cast<double>(k + 1) / 1000.0, x);
+  }
+  EXPECT_EQ(integ->stats().restarts, 600);
+  EXPECT_MATRIX_NEAR(x, ref, 1e-7 * ref.cwiseAbs().maxCoeff());
+}
+
 TEST(SimIntegrator, ArkodeErkEveryTableRuns) {
   // Each table erk_methods() offers is accepted by ARKODE and integrates the ZOH wobble.
   const StateD ref = fly(IntegratorKind::kRk4, 200);

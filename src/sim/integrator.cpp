@@ -84,8 +84,6 @@ class Rk4Integrator final : public Integrator {
     ++stats_.restarts;
   }
 
-  void input_jumped() override {}  // nothing from before the jump is reused
-
   void advance_to(double t_out_s, StateD& x) override {
     const double span = t_out_s - t_;
     if (!(span > 0.0)) {

@@ -105,8 +105,9 @@ class Integrator {
   /// next advance_to(). Cheaper than reset() for an integrator with a step history: CVODE
   /// keeps its history and brings the derivative in it up to date
   /// (IntegratorSettings::refresh_at_input_jumps); ARKODE ERK restarts, since the stage it
-  /// stored at the end of the last step belongs to the old input; RK4 keeps nothing.
-  virtual void input_jumped() = 0;
+  /// stored at the end of the last step belongs to the old input; RK4 keeps nothing, and so
+  /// does the default (nothing to do for an integrator that reuses nothing from before t).
+  virtual void input_jumped() {}
   /// Integrates from the current time to exactly t_out_s (> current time) and writes x(t_out).
   /// Throws IntegratorError on failure (the state then holds the last good solution).
   virtual void advance_to(double t_out_s, StateD& x) = 0;
