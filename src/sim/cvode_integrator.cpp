@@ -123,7 +123,8 @@ class CvodeIntegrator final : public Integrator {
     // input jumps at t_n, so y' jumps, from f(t_n, y_n, u_old) (what z[1] holds) to
     // f(t_n, y_n, u_new); y itself is continuous. Left alone, the next step's predictor
     // extrapolates the old slope, its error test fails about one step in three, and CVODE
-    // retries smaller at a lower order (2.8 steps and 5.9 right-hand sides a tick on Case II).
+    // retries smaller at a lower order (2.8 steps and 5.9 right-hand sides a tick on Case II;
+    // 1.3 and 2.7 with the refresh, docs/sim.md).
     // Replacing z[1] by h f(t_n, y_n, u_new) makes the history the one of a solution through
     // the new slope; z[2..q] keep the old curvature, whose change across the jump is of order
     // h * |df/dy| * |jump|, which the error test still measures. This costs one right-hand

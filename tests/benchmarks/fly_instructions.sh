@@ -3,10 +3,10 @@
 # callgrind, which counts every instruction the process executes (its own, libsundials', libm's
 # and the dynamic loader's) and is deterministic, so a lever's effect shows at the 0.1 % level
 # on a machine whose speed drifts by 10 % within the hour (docs/results.md, 2026-12-19).
-# Instructions are not time (CVODE's code runs at a higher rate per cycle than RK4's: over the
-# whole 80 s CVODE is 3.56x the floor in instructions, about 3.3x in CPU time): use the counts
-# to compare a change against its parent, the pairwise CPU times (fly_pairwise.py) for the
-# issue's targets.
+# Instructions are not time (over the whole 80 s CVODE is 1.87x the floor in instructions and
+# about 2.0x in CPU time; before its history was refreshed at the ticks, 3.56x and 3.3x): use
+# the counts to compare a change against its parent, the pairwise CPU times (fly_pairwise.py)
+# for the issue's targets.
 #
 #   tests/benchmarks/fly_instructions.sh FLY [DURATION_S]
 #
