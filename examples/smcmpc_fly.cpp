@@ -60,6 +60,9 @@ class Progress final : public TickObserver {
     if (next_ != nullptr) next_->on_finish();
     if (tty_) std::fprintf(stderr, "\r\033[K");
   }
+  /// Whether on_tick() does anything: with no log and no progress line to show, simulate()
+  /// need not assemble a TickRecord at every tick for it.
+  bool active() const noexcept { return next_ != nullptr || tty_; }
 
  private:
   TickObserver* next_;
@@ -123,6 +126,7 @@ int main(int argc, char** argv) {
 
   const std::string label = run_name + "/" + opt.preset_label() + "/" + to_string(setup.inner_mode);
   Progress progress(csv.get(), label, settings.duration_s, setup.cfg.inner_rate_hz, !opt.quiet);
+  TickObserver* const observer = progress.active() ? &progress : nullptr;
   // Ctrl-C ends the run at the next tick; the CSV is flushed and the JSON written as usual.
   struct sigaction sa {};
   sa.sa_handler = on_interrupt;
@@ -133,9 +137,9 @@ int main(int argc, char** argv) {
   RunResult res;
   try {
     if (scenario != nullptr) {
-      res = simulate(setup.cfg, scenario->vehicle, *traj, *dist, settings, &progress);
+      res = simulate(setup.cfg, scenario->vehicle, *traj, *dist, settings, observer);
     } else {
-      res = simulate(setup.cfg, *traj, *dist, settings, &progress);
+      res = simulate(setup.cfg, *traj, *dist, settings, observer);
     }
   } catch (const std::exception& e) {  // configuration rejected late, or an output write error
     std::fprintf(stderr, "smcmpc-fly: run failed: %s\n", one_line(e.what()).c_str());
