@@ -133,9 +133,11 @@ class CvodeIntegrator final : public Integrator {
     // CVodeGetNonlinearSystemData hands out CVODE's own vectors (it exists for user-supplied
     // nonlinear solvers): between two CVode calls, tcur = t_n, ypred = z[0] = y_n and zn1 = z[1],
     // scaled by the last step size h (CVodeGetLastStep). Writing zn1 between two calls is
-    // outside CVODE's documented use; tests/test_sim.cpp checks the premise on the SUNDIALS
-    // built against (z[1] == h f before a jump, to rounding) and the result against exact
-    // solutions (SimIntegrator.Cvode*InputJump*).
+    // outside CVODE's documented use, so tests/test_sim.cpp checks the premise on the SUNDIALS
+    // built against: on a piecewise-linear solution the refreshed CVODE must come out exact
+    // with no failed error test, which a z[1] that is not CVODE's own or is scaled by another
+    // step would not give (SimIntegrator.CvodeJumpRefreshIsExactOnHeldSlopes); and on the
+    // plant against RK4 at 0.1 ms (SimIntegrator.CvodeJumpRefreshMatchesRk4OnZohWobble).
     compat::real tn = 0.0, gamma = 0.0, rl1 = 0.0, h = 0.0;
     N_Vector yn = nullptr, ycor = nullptr, fn = nullptr, zn1 = nullptr;
     void* user = nullptr;
