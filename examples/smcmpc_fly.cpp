@@ -89,10 +89,8 @@ int setup_mujoco(FlyOptions& opt, std::unique_ptr<mujoco::MujocoPlant>& plant) {
       mujoco::MujocoPlantOptions po;
       po.tick_s = tick_s;
       plant = std::make_unique<mujoco::MujocoPlant>(opt.mujoco_model, po);
-      ControllerConfigD& cfg = opt.setup.cfg;
-      cfg.set_airframe(plant->airframe());
-      if (opt.preset == Preset::kAgile) apply_agile_design(cfg);
-      ControllerD probe(cfg);  // rejects a configuration the file's airframe cannot fly
+      redesign_for_airframe(opt.setup, opt.preset, plant->airframe());
+      ControllerD probe(opt.setup.cfg);  // rejects a configuration the file's airframe cannot fly
       (void)probe;
     } else {
       if (!opt.scenario->document.contains("airframe")) {

@@ -89,6 +89,7 @@ struct NoisyRun {
   double limit_fraction = 0.0;         ///< ticks with any rotor at 0 or w_max
   double position_rms_m = 0.0;         ///< 3-D distance to the reference at the ticks
   double iae[6] = {0, 0, 0, 0, 0, 0};  ///< x, y, z, phi, theta, psi (as the harness, ERRATA E13)
+  Vec3<double> mean_error_m = Vec3<double>::Zero();  ///< from NoisyLoopSettings::mean_from_s
   std::vector<double> t_s;  ///< with record: times and rotor speeds of [record_from, +1 s)
   std::vector<Vec4<double>> omega;
 };
@@ -99,6 +100,10 @@ struct NoisyLoopSettings {
   State<double> x0 = State<double>::Zero();
   double record_from_s = -1.0;  ///< < 0: no record
   double record_length_s = 1.0;
+  /// The true vehicle's mass as a multiple of the model's (a payload: 1.3 is +30 %).
+  double plant_mass_factor = 1.0;
+  /// NoisyRun::mean_error_m is the mean of p - p_r over the ticks from this time on [s].
+  double mean_from_s = 1e300;
 };
 
 /// The initial state of the paper's cases (ERRATA E14).
@@ -117,7 +122,9 @@ inline NoisyRun fly_noisy(const ControllerConfig<double>& cfg, const Trajectory<
                           const NoisyLoopSettings& s) {
   using namespace state_index;
   Controller<double, 10> ctrl(cfg);
-  const QuadDynamics<double> plant(cfg.quad);
+  QuadParams<double> true_quad = cfg.quad;
+  true_quad.mass_kg *= s.plant_mass_factor;
+  const QuadDynamics<double> plant(true_quad);
   const double T = 1.0 / cfg.inner_rate_hz;
   const long n = std::lround(s.duration_s / T);
   const double wmax = cfg.quad.omega_max_rad_s();
@@ -127,7 +134,7 @@ inline NoisyRun fly_noisy(const ControllerConfig<double>& cfg, const Trajectory<
   std::vector<double> dw;
   dw.reserve(std::size_t(4 * n));
   Vec4<double> prev = Vec4<double>::Zero();
-  long at_limit = 0;
+  long at_limit = 0, mean_n = 0;
   double sq = 0.0;
   ControllerOutput<double> out;
   for (long k = 0; k < n; ++k) {
@@ -150,6 +157,10 @@ inline NoisyRun fly_noisy(const ControllerConfig<double>& cfg, const Trajectory<
     traj.evaluate(t, p);
     const Vec3<double> e = x.head<3>() - p.pos_m;
     sq += e.squaredNorm();
+    if (t >= s.mean_from_s) {
+      r.mean_error_m += e;
+      ++mean_n;
+    }
     r.iae[0] += std::abs(e(0)) * T;
     r.iae[1] += std::abs(e(1)) * T;
     r.iae[2] += std::abs(e(2)) * T;
@@ -162,7 +173,7 @@ inline NoisyRun fly_noisy(const ControllerConfig<double>& cfg, const Trajectory<
     }
     // RK4 over the tick with the rotor speeds held (zero-order hold).
     const auto f = [&](double tt, const State<double>& xx) {
-      return plant.derivative(xx, w, disturbance_accel(dist, cfg.quad, tt));
+      return plant.derivative(xx, w, disturbance_accel(dist, true_quad, tt));
     };
     const State<double> k1 = f(t, x);
     const State<double> k2 = f(t + T / 2, x + T / 2 * k1);
@@ -183,6 +194,7 @@ inline NoisyRun fly_noisy(const ControllerConfig<double>& cfg, const Trajectory<
     std::nth_element(dw.begin(), dw.begin() + std::ptrdiff_t(i99), dw.end());
     r.p99_abs_domega = dw[i99];
   }
+  if (mean_n > 0) r.mean_error_m /= double(mean_n);
   r.limit_fraction = r.ticks > 0 ? double(at_limit) / double(r.ticks) : 0.0;
   r.position_rms_m = r.ticks > 0 ? std::sqrt(sq / double(r.ticks)) : 0.0;
   return r;

@@ -348,6 +348,37 @@ TEST(Scenario, ControllerNoiseIsDigitalOfThatNoise) {
   EXPECT_EQ(dn.cfg.measurement_filter.rate_cutoff_hz, noisy.measurement_filter.rate_cutoff_hz);
 }
 
+TEST(Scenario, FlightPresetIsControllerConfigFlight) {
+  // "flight" with noise: ControllerConfig::flight(noise) on the paper airframe, field by field
+  // where the designs write (the weights, slopes, bands, filter, estimate, input reference).
+  const Scenario f =
+      parse_scenario(json::parse(R"({"trajectory": {"type": "paper", "case": "helix"},
+                      "controller": {"preset": "flight", "noise": {"position_m": 0.005,
+                      "velocity_m_s": 0.02, "angle_rad": 0.002, "rate_rad_s": 0.01}}})"));
+  const ControllerConfigD ref = ControllerConfigD::flight(SensorNoise<double>::typical());
+  EXPECT_EQ(f.preset, "flight");
+  EXPECT_EQ(f.inner_mode, InnerMode::kSampled);
+  EXPECT_EQ(f.cfg.mpc.Q, ref.mpc.Q);
+  EXPECT_EQ(f.cfg.mpc.R, ref.mpc.R);
+  EXPECT_EQ(f.cfg.smc.lambda_phi, ref.smc.lambda_phi);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(f.cfg.smc_options.band_slope_max_1_s(i), ref.smc_options.band_slope_max_1_s(i));
+  }
+  EXPECT_EQ(f.cfg.measurement_filter.velocity_cutoff_hz, ref.measurement_filter.velocity_cutoff_hz);
+  EXPECT_TRUE(f.cfg.offset_free.enabled);
+  EXPECT_TRUE(f.cfg.acceleration_feedforward);
+  EXPECT_EQ(f.cfg.envelope.thrust_reserve, ref.envelope.thrust_reserve);
+  // Without noise: flight() itself; the agile preset still refuses a noise.
+  const Scenario plain = parse_scenario(json::parse(
+      R"({"trajectory": {"type": "paper", "case": "helix"}, "controller": {"preset": "flight"}})"));
+  EXPECT_EQ(plain.cfg.mpc.R, ControllerConfigD::flight().mpc.R);
+  EXPECT_EQ(plain.cfg.measurement_filter.velocity_cutoff_hz, 0.0);
+  EXPECT_THROW((void)parse_scenario(json::parse(
+                   R"({"trajectory": {"type": "paper", "case": "helix"},
+                       "controller": {"preset": "agile", "noise": {"position_m": 0.01}}})")),
+               ScenarioError);
+}
+
 TEST(Scenario, VehicleAndDisturbanceFields) {
   const Scenario s = parse_scenario(json::parse(R"({
     "trajectory": {"type": "lissajous", "center_m": [0, 0, 1], "amplitude_m": [1, 1, 0.2],

@@ -1,6 +1,7 @@
 /// @file
 /// The configuration of the integrated SMC-MPC controller (controller.hpp): ControllerConfig
-/// with its presets paper(), digital(), digital(const SensorNoise&) and agile(), and
+/// with its presets paper(), digital(), digital(const SensorNoise&), agile() and flight(), each
+/// a named ControllerDesign (design.hpp) built by ControllerConfig::design(), and
 /// ReferenceRates. Below the designs that fill it in (noise_design.hpp: apply_noise_design(),
 /// envelope.hpp: apply_agile_design()), which include this file; controller.hpp includes this
 /// file and both designs. digital(const SensorNoise&) and agile() are defined by those designs:
@@ -15,6 +16,7 @@
 #include "smcmpc/airframe.hpp"
 #include "smcmpc/attitude_reference.hpp"
 #include "smcmpc/config_error.hpp"
+#include "smcmpc/design.hpp"
 #include "smcmpc/detail/checks.hpp"
 #include "smcmpc/disturbance_observer.hpp"
 #include "smcmpc/envelope_settings.hpp"
@@ -123,14 +125,51 @@ struct ControllerConfig {
   /// Eq. (55)'s input term on the move beyond what the path needs (Mpc::set_input_reference).
   bool acceleration_feedforward = false;
 
-  /// The paper: continuous-style SMC (Eq. (35) with mu = 10, no sampled-data sizing), the
-  /// psi ~ 0 sign rule of Eqs. (63)-(64), zero roll/pitch reference rates.
-  static ControllerConfig paper() {
+  /// The configuration a design describes (design.hpp), every setting derived from its
+  /// choices in one order: the law's base (paper or digital), the vehicle, the rates, the
+  /// noise design (sized at the digital law's surface slopes), the envelope design of agile()
+  /// (which sets the roll and pitch slopes of (E6) and the weights of (E8)), the outer loop's
+  /// speed-up, the offset-free estimate and the input reference. Throws ConfigError naming
+  /// `design.<field>` for an invalid choice.
+  static ControllerConfig design(const ControllerDesign<Scalar>& d) {
+    throw_if_invalid(d.check());
     ControllerConfig c;
-    c.smc_options = SmcOptions<Scalar>::paper();
-    c.attitude_mode = AttitudeMode::kPaperSignRule;
+    if (d.law == SmcLaw::kPaper) {
+      c.smc_options = SmcOptions<Scalar>::paper();
+      c.attitude_mode = AttitudeMode::kPaperSignRule;
+    } else {
+      c.smc_options = SmcOptions<Scalar>::sampled(Scalar(1) / c.inner_rate_hz);
+      c.attitude_mode = AttitudeMode::kExact;
+      c.mixer_mode = MixerMode::kDesaturate;
+    }
+    if (d.airframe) {
+      c.set_airframe(*d.airframe);
+    } else {
+      c.quad = d.quad;
+      c.rotor_layout = d.rotor_layout;
+    }
+    if (value_of(d.inner_rate_hz) != value_of(c.inner_rate_hz)) c.set_inner_rate(d.inner_rate_hz);
+    if (value_of(d.outer_rate_hz) != value_of(c.outer_rate_hz)) {
+      c.outer_rate_hz = d.outer_rate_hz;
+      c.mpc.dt_s = Scalar(1) / d.outer_rate_hz;  // the MPC's model step is its sample time
+    }
+    if (!d.noise.is_zero()) apply_noise_design(c, d.noise);
+    if (d.envelope) apply_agile_design(c);
+    if (value_of(d.outer_speedup) != 1.0) {
+      // (E8): q_v = 2 q_p / omega^2, r = q_p g^2 / omega^4; omega -> k omega.
+      const Scalar k2 = d.outer_speedup * d.outer_speedup;
+      c.mpc.Q(1, 1) /= k2;
+      c.mpc.Q(3, 3) /= k2;
+      c.mpc.R /= k2 * k2;
+    }
+    c.offset_free.enabled = d.offset_free;
+    c.acceleration_feedforward = d.acceleration_feedforward;
     return c;
   }
+
+  /// The paper: continuous-style SMC (Eq. (35) with mu = 10, no sampled-data sizing), the
+  /// psi ~ 0 sign rule of Eqs. (63)-(64), zero roll/pitch reference rates.
+  static ControllerConfig paper() { return design(ControllerDesign<Scalar>::paper()); }
 
   /// A digital controller at inner_rate_hz: the SMC's stable sampled-data setting at
   /// T = 1 / inner_rate_hz (ERRATA E9), the exact attitude inversion (ERRATA E10), and the
@@ -138,36 +177,45 @@ struct ControllerConfig {
   /// gives up yaw first and never roll/pitch for yaw (the paper's per-rotor clipping of
   /// Eq. (37), which paper() keeps, can spend an X frame's rotors on a yaw step and lose it;
   /// docs/results.md shows what this costs and gains on the paper's cases).
-  static ControllerConfig digital() {
-    ControllerConfig c;
-    c.smc_options = SmcOptions<Scalar>::sampled(Scalar(1) / c.inner_rate_hz);
-    c.attitude_mode = AttitudeMode::kExact;
-    c.mixer_mode = MixerMode::kDesaturate;
-    return c;
-  }
+  static ControllerConfig digital() { return design(ControllerDesign<Scalar>::digital()); }
 
   /// digital() for an airframe (airframe.hpp): the laws' model quad = airframe.model(), the
   /// mixer on the airframe's own geometry, coefficients and limits (RotorLayout::kAirframe).
   static ControllerConfig digital(const Airframe<Scalar>& airframe) {
-    ControllerConfig c = digital();
-    c.set_airframe(airframe);
-    return c;
+    ControllerDesign<Scalar> d = ControllerDesign<Scalar>::digital();
+    d.airframe = airframe;
+    return design(d);
   }
 
   /// digital(airframe) with the noise-aware design for that airframe (noise_design.hpp).
   static ControllerConfig digital(const Airframe<Scalar>& airframe,
                                   const SensorNoise<Scalar>& noise) {
-    ControllerConfig c = digital(airframe);
-    apply_noise_design(c, noise);
-    return c;
+    ControllerDesign<Scalar> d = ControllerDesign<Scalar>::digital(noise);
+    d.airframe = airframe;
+    return design(d);
   }
 
   /// agile() for an airframe: every derived setting follows its thrust limit and its torque
   /// authority (envelope.hpp).
   static ControllerConfig agile(const Airframe<Scalar>& airframe) {
-    ControllerConfig c = digital(airframe);
-    apply_agile_design(c);
-    return c;
+    ControllerDesign<Scalar> d = ControllerDesign<Scalar>::agile();
+    d.airframe = airframe;
+    return design(d);
+  }
+
+  /// The preset to fly on a real vehicle (design.hpp, docs/presets.md): agile()'s envelope
+  /// with a 1.5x faster outer loop, the path's acceleration as the input reference, the
+  /// offset-free estimate, and the noise design for the sensor noise you state (none for
+  /// zero noise).
+  static ControllerConfig flight(const SensorNoise<Scalar>& noise = SensorNoise<Scalar>{}) {
+    return design(ControllerDesign<Scalar>::flight(noise));
+  }
+  /// flight() for an airframe.
+  static ControllerConfig flight(const Airframe<Scalar>& airframe,
+                                 const SensorNoise<Scalar>& noise = SensorNoise<Scalar>{}) {
+    ControllerDesign<Scalar> d = ControllerDesign<Scalar>::flight(noise);
+    d.airframe = airframe;
+    return design(d);
   }
 
   /// Describes the vehicle by an Airframe: quad = airframe.model() (the laws' diagonal model),
@@ -188,25 +236,18 @@ struct ControllerConfig {
   /// digital() with its boundary layers and measurement filter sized for sensor noise of this
   /// size (noise_design.hpp; the rule is derived in docs/smc.md). digital() itself is unchanged.
   static ControllerConfig digital(const SensorNoise<Scalar>& noise) {
-    ControllerConfig c = digital();
-    apply_noise_design(c, noise);
-    return c;
+    return design(ControllerDesign<Scalar>::digital(noise));
   }
 
   /// digital() with envelope-aware MPC bounds from the airframe, the scheduled thrust model,
   /// the desaturating mixer and MPC and attitude settings derived from c.quad (envelope.hpp,
   /// docs/envelope.md). Set quad first when starting from another airframe: agile_for(quad).
-  static ControllerConfig agile() {
-    ControllerConfig c = digital();
-    apply_agile_design(c);
-    return c;
-  }
+  static ControllerConfig agile() { return design(ControllerDesign<Scalar>::agile()); }
   /// agile() for another airframe: every derived setting follows `quad`.
   static ControllerConfig agile_for(const QuadParams<Scalar>& quad) {
-    ControllerConfig c = digital();
-    c.quad = quad;
-    apply_agile_design(c);
-    return c;
+    ControllerDesign<Scalar> d = ControllerDesign<Scalar>::agile();
+    d.quad = quad;
+    return design(d);
   }
 
   /// Sets the inner (step()) rate [Hz]. A sampled SMC (smc_options.period_s > 0) follows: its

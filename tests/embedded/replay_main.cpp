@@ -1,4 +1,4 @@
-// Target side of the QEMU comparison: Controller<float, 10> (ControllerConfig<float>::digital())
+// Target side of the QEMU comparison: Controller<float, 10> (embedded::preset<float>(), preset.hpp)
 // stepped open loop on the float states that record.cpp recorded from Case I on the host, with
 // the paper's helix evaluated here on the target. Its rotor speeds are compared with the host's
 // Controller<double, 10> on the same states (replay_data.hpp, generated in the build folder).
@@ -18,6 +18,7 @@
 #include <new>
 
 #include "bsp.hpp"
+#include "preset.hpp"
 #include "replay_data.hpp"
 #include "smcmpc/controller.hpp"
 #include "smcmpc/trajectory.hpp"
@@ -57,7 +58,7 @@ int main() {
   const std::uint32_t c1 = bsp::systick_now();
   const double counts_per_insn = double(elapsed(c0, c1)) / 2.0e6;
 
-  const ControllerConfig<float> cfg = ControllerConfig<float>::digital();
+  const ControllerConfig<float> cfg = embedded::preset<float>();
   Ctrl* c = new (g_storage) Ctrl(cfg);
   const HelixTrajectory<float> helix;
   const std::size_t stack_construct = bsp::stack_peak_bytes(),

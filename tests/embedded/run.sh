@@ -4,7 +4,8 @@
 #   tests/embedded/run.sh [build-folder]        (default: build/embedded)
 #
 # 1. Builds size.elf (size_main.cpp + bsp.cpp): one Controller<float, 10> from
-#    ControllerConfig<float>::digital() in static storage, stepped for 1 s; arm-none-eabi-g++
+#    the preset of preset.hpp (ControllerConfig<float>::flight(); SMCMPC_EMBEDDED_PRESET=digital:
+#    digital()) in static storage, stepped for 1 s; arm-none-eabi-g++
 #    -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -Os -fno-exceptions -fno-rtti,
 #    -ffunction-sections -fdata-sections, linked with --gc-sections, nosys.specs and nano.specs.
 #    Fails if flash (text + data) > 128 KiB or RAM (data + bss) > 32 KiB; prints the largest
@@ -41,9 +42,15 @@ fi
 eigen=${EIGEN3_INCLUDE_DIR:-/usr/include/eigen3}
 [ -f "$eigen/Eigen/Core" ] || { echo "run.sh: Eigen not found in $eigen" >&2; exit 1; }
 
+preset_flags=()
+case "${SMCMPC_EMBEDDED_PRESET:-flight}" in
+  flight) ;;
+  digital) preset_flags=(-DSMCMPC_EMBEDDED_DIGITAL) ;;
+  *) echo "run.sh: SMCMPC_EMBEDDED_PRESET must be flight or digital" >&2; exit 2 ;;
+esac
 arch=(-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb)
 cflags=(-std=c++17 "${arch[@]}" -Os -fno-exceptions -fno-rtti -ffunction-sections
-        -fdata-sections -Wall -Wextra -Wno-psabi -DNDEBUG -I"$repo/include" -isystem "$eigen")
+        -fdata-sections -Wall -Wextra -Wno-psabi -DNDEBUG "${preset_flags[@]}" -I"$repo/include" -isystem "$eigen")
 ldflags=("${arch[@]}" -T "$here/mps2_an500.ld" -nostartfiles --specs=nosys.specs
          --specs=nano.specs -Wl,--gc-sections)
 step() { printf '\n--- %s (%ss)\n' "$*" "$SECONDS"; }
@@ -54,7 +61,7 @@ arm-none-eabi-g++ "${cflags[@]}" -c "$here/bsp.cpp" -o "$out/bsp.o"
 # host recorder.
 arm-none-eabi-g++ "${cflags[@]}" -c "$here/size_main.cpp" -o "$out/size_main.o" &
 size_pid=$!
-"$host_cxx" -std=c++17 -O1 -DNDEBUG -I"$repo/include" -isystem "$eigen" \
+"$host_cxx" -std=c++17 -O1 -DNDEBUG "${preset_flags[@]}" -I"$repo/include" -isystem "$eigen" \
   "$here/record.cpp" -o "$out/record"
 wait "$size_pid"
 

@@ -1,10 +1,11 @@
 // The size program of the Cortex-M7 build: constructs one Controller<float, 10> from
-// ControllerConfig<float>::digital() in static storage (so it counts in .bss) and steps it for
-// 1 s at 1 kHz on a hovering state with the paper's helix as the path. run.sh holds its flash
+// embedded::preset<float>() (preset.hpp: flight() by default) in static storage (so it counts
+// in .bss) and steps it for 1 s at 1 kHz on a hovering state with the paper's helix as the path. run.sh holds its flash
 // (text + data) and RAM (data + bss) to the limits and runs it under QEMU.
 #include <new>
 
 #include "bsp.hpp"
+#include "preset.hpp"
 #include "smcmpc/controller.hpp"
 #include "smcmpc/trajectory.hpp"
 
@@ -16,7 +17,7 @@ volatile float g_sink = 0.0f;  // keeps the outputs alive
 
 int main() {
   using namespace smcmpc;
-  Ctrl* c = new (g_storage) Ctrl(ControllerConfig<float>::digital());
+  Ctrl* c = new (g_storage) Ctrl(embedded::preset<float>());
   const HelixTrajectory<float> helix;
   State<float> x = State<float>::Zero();
   x(state_index::kX) = -1.0f;  // ERRATA E14's initial state

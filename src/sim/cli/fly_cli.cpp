@@ -84,8 +84,12 @@ void add_flags(CLI::App& app, RawFlags& f) {
                  "digital: sampled inner loop at the inner rate with the library's stable sampled "
                  "SMC setting and the exact attitude inversion (ControllerConfig::digital()). "
                  "paper: continuous inner loop (SMC inside the integrator) with the paper's "
-                 "arctan law and sign rule (ControllerConfig::paper()); ERRATA E9, E10")
-      ->check(CLI::IsMember({"digital", "paper", "agile"}))
+                 "arctan law and sign rule (ControllerConfig::paper()); ERRATA E9, E10. "
+                 "agile: digital with the envelope-aware outer loop (ControllerConfig::agile()). "
+                 "flight: the preset to fly, agile with a faster outer loop, the path's "
+                 "acceleration as input reference and the offset-free estimate "
+                 "(ControllerConfig::flight(), docs/presets.md)")
+      ->check(CLI::IsMember({"digital", "paper", "agile", "flight"}))
       ->capture_default_str();
   app.add_option("--scenario", f.scenario,
                  "fly a scenario file (JSON, docs/scenarios.md) instead of a --case. Explicit "

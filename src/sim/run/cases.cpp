@@ -55,6 +55,8 @@ const char* to_string(Preset p) noexcept {
       return "plain-sampled";
     case Preset::kAgile:
       return "agile";
+    case Preset::kFlight:
+      return "flight";
   }
   return "unknown";
 }
@@ -69,6 +71,8 @@ bool parse_preset(const std::string& s, Preset& out) noexcept {
     out = Preset::kPlainSampled;
   } else if (l == "agile") {
     out = Preset::kAgile;
+  } else if (l == "flight") {
+    out = Preset::kFlight;
   } else {
     return false;
   }
@@ -89,21 +93,41 @@ void set_inner_mode(FlightSetup& s, InnerMode mode) {
   }
 }
 
-FlightSetup make_setup(Preset p) {
+ControllerDesign<double> design_of(Preset p) {
   switch (p) {
-    case Preset::kDigital:
-      return FlightSetup{ControllerConfigD::digital(), InnerMode::kSampled};
     case Preset::kPaper:
-      return FlightSetup{ControllerConfigD::paper(), InnerMode::kContinuous};
-    case Preset::kPlainSampled: {
-      FlightSetup s{ControllerConfigD::paper(), InnerMode::kContinuous};
-      set_inner_mode(s, InnerMode::kSampled);
-      return s;
-    }
+    case Preset::kPlainSampled:
+      return ControllerDesign<double>::paper();
     case Preset::kAgile:
-      return FlightSetup{ControllerConfigD::agile(), InnerMode::kSampled};
+      return ControllerDesign<double>::agile();
+    case Preset::kFlight:
+      return ControllerDesign<double>::flight();
+    case Preset::kDigital:
+      break;
   }
-  return FlightSetup{ControllerConfigD::digital(), InnerMode::kSampled};
+  return ControllerDesign<double>::digital();
+}
+
+FlightSetup make_setup(Preset p, const ControllerDesign<double>& d) {
+  FlightSetup s{ControllerConfigD::design(d),
+                p == Preset::kPaper || p == Preset::kPlainSampled ? InnerMode::kContinuous
+                                                                  : InnerMode::kSampled};
+  if (p == Preset::kPlainSampled) set_inner_mode(s, InnerMode::kSampled);
+  return s;
+}
+
+FlightSetup make_setup(Preset p) { return make_setup(p, design_of(p)); }
+
+void redesign_for_airframe(FlightSetup& s, Preset p, const Airframe<double>& a) {
+  ControllerDesign<double> d = design_of(p);
+  d.airframe = a;
+  d.inner_rate_hz = s.cfg.inner_rate_hz;
+  d.outer_rate_hz = s.cfg.outer_rate_hz;
+  d.offset_free = d.offset_free || s.cfg.offset_free.enabled;
+  d.acceleration_feedforward = d.acceleration_feedforward || s.cfg.acceleration_feedforward;
+  const InnerMode mode = s.inner_mode;
+  s = make_setup(p, d);
+  if (s.inner_mode != mode) set_inner_mode(s, mode);
 }
 
 }  // namespace smcmpc::sim

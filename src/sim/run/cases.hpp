@@ -36,8 +36,9 @@ enum class Preset {
   kPaper,         ///< continuous inner loop, the paper's arctan law and sign rule
   kPlainSampled,  ///< the paper's law (mu = 10) sampled at the inner rate: it chatters (E9)
   kAgile,         ///< ControllerConfig::agile(): digital + the envelope-aware design, sampled
+  kFlight,        ///< ControllerConfig::flight(): the preset to fly (design.hpp), sampled
 };
-/// "digital", "paper", "plain-sampled", "agile".
+/// "digital", "paper", "plain-sampled", "agile", "flight".
 const char* to_string(Preset p) noexcept;
 /// Also accepts "paper-sampled" and "plain" for kPlainSampled; false if unknown.
 bool parse_preset(const std::string& s, Preset& out) noexcept;
@@ -50,8 +51,17 @@ struct FlightSetup {
   InnerMode inner_mode;
 };
 
+/// The preset's design (design.hpp): paper-sampled is the paper's.
+ControllerDesign<double> design_of(Preset p);
 /// The preset at its default rates (inner 1 kHz, outer 100 Hz).
 FlightSetup make_setup(Preset p);
+/// The preset's configuration from `d` (the preset's design with the vehicle, rates or noise
+/// changed), with the preset's inner mode (paper: continuous; paper-sampled: the paper's law
+/// sampled, set_inner_mode()).
+FlightSetup make_setup(Preset p, const ControllerDesign<double>& d);
+/// The preset's design redone for airframe `a` at s's rates (the vehicle a MuJoCo model
+/// describes); s's inner mode, offset-free estimate and input reference are kept if set.
+void redesign_for_airframe(FlightSetup& s, Preset p, const Airframe<double>& a);
 /// Changes the inner rate [Hz]: the SMC's sample period follows when the law is sampled.
 void set_inner_rate(ControllerConfigD& cfg, double inner_rate_hz);
 /// Switches the inner-loop mode. A sampled paper law (period 0 before) gets the inner period and

@@ -92,7 +92,7 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
   if (co) {
     if (co->string("preset", preset_name) && !parse_preset(preset_name, preset)) {
       fail(co->at("preset") + " = \"" + preset_name + "\"",
-           "unknown value (one of digital, paper, paper-sampled, agile)");
+           "unknown value (one of digital, paper, paper-sampled, agile, flight)");
     }
     if (preset_name == "plain-sampled" || preset_name == "plain") preset_name = "paper-sampled";
   }
@@ -104,29 +104,26 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
       throw_issues(n.check(o.path()), {});
       design_noise = n;
     });
-    if (design_noise && preset != Preset::kDigital) {
-      fail(co->at("noise"), "only with preset digital (digital(noise)), not " + preset_name);
+    if (design_noise && preset != Preset::kDigital && preset != Preset::kFlight) {
+      fail(co->at("noise"), "only with preset digital (digital(noise)) or flight (flight(noise)), not " + preset_name);
     }
   }
-  // The preset's base configuration at the scenario's airframe and rates; the designs
-  // (digital(noise), agile()) run on that, as ControllerConfig's factories do on the paper's.
-  setup = make_setup(preset == Preset::kAgile ? Preset::kDigital : preset);
-  ControllerConfigD& cfg = setup.cfg;
-  cfg.quad = airframe;
-  // An airframe's presets (digital(airframe), agile(airframe)): its mixer, its limits; paper()
-  // keeps the clipping of Eq. (37), every other preset desaturates.
-  if (full_airframe) cfg.set_airframe(*full_airframe);
+  // The preset's design (design.hpp) at the scenario's airframe, rates and noise, built as
+  // ControllerConfig's factories build it on the paper's. An airframe's presets: its mixer,
+  // its limits; paper() keeps the clipping of Eq. (37), every other preset desaturates.
+  ControllerDesign<double> design = design_of(preset);
+  design.quad = airframe;
+  if (full_airframe) design.airframe = *full_airframe;
   if (co) {
     const json* ir = co->get("inner_rate_hz");
-    if (ir != nullptr) set_inner_rate(cfg, Obj::as_number(*ir, co->at("inner_rate_hz")));
+    if (ir != nullptr) design.inner_rate_hz = Obj::as_number(*ir, co->at("inner_rate_hz"));
     const json* orate = co->get("outer_rate_hz");
-    if (orate != nullptr) {
-      cfg.outer_rate_hz = Obj::as_number(*orate, co->at("outer_rate_hz"));
-      cfg.mpc.dt_s = 1.0 / cfg.outer_rate_hz;  // the MPC's model step is its sample time
-    }
+    if (orate != nullptr) design.outer_rate_hz = Obj::as_number(*orate, co->at("outer_rate_hz"));
   }
-  if (design_noise) apply_noise_design(cfg, *design_noise);
-  if (preset == Preset::kAgile) apply_agile_design(cfg);
+  if (design_noise) design.noise = *design_noise;
+  throw_issues(design.check(), {{"design", "scenario.controller"}});
+  setup = make_setup(preset, design);
+  ControllerConfigD& cfg = setup.cfg;
   if (co) {
     co->object("smc", [&](Obj& o) { read_smc(o, cfg.smc); });
     co->object("smc_options", [&](Obj& o) { read_smc_options(o, cfg.smc_options); });

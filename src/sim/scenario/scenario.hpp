@@ -36,7 +36,7 @@ struct ScenarioError : std::runtime_error {
 /// Everything one flight needs, as parsed from a scenario document.
 struct Scenario {
   std::string name;    ///< "name", or the file's stem (load_scenario), or "scenario"
-  std::string preset;  ///< "digital", "paper", "paper-sampled" or "agile"
+  std::string preset;  ///< "digital", "paper", "paper-sampled", "agile" or "flight"
   /// The controller configuration (the preset with the overrides).
   ControllerConfigD cfg;
   /// Sampled or continuous inner loop.

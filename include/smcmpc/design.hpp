@@ -1,0 +1,125 @@
+/// @file
+/// The design entry (issue 25): the choices a controller is designed from. Every preset of
+/// ControllerConfig (controller_config.hpp) is one set of these choices, built by
+/// ControllerConfig::design():
+///
+/// | preset                      | law     | envelope | noise  | offset-free | feedforward | outer x |
+/// |-----------------------------|---------|----------|--------|-------------|-------------|---------|
+/// | paper()                     | paper   | off      | none   | off         | off         | 1       |
+/// | digital()                   | digital | off      | none   | off         | off         | 1       |
+/// | digital(SensorNoise)        | digital | off      | stated | off         | off         | 1       |
+/// | agile()                     | digital | on       | none   | off         | off         | 1       |
+/// | flight(), flight(noise)     | digital | on       | stated | on          | on          | 1.5     |
+///
+/// flight() is the one to fly (docs/presets.md says why and what it was measured against).
+/// This file holds the choices only; controller_config.hpp includes it.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "smcmpc/airframe.hpp"
+#include "smcmpc/config_error.hpp"
+#include "smcmpc/detail/checks.hpp"
+#include "smcmpc/params.hpp"
+#include "smcmpc/sensor_noise.hpp"
+#include "smcmpc/types.hpp"
+
+namespace smcmpc {
+
+/// The inner loop's law.
+enum class SmcLaw : std::uint8_t {
+  /// The paper's: the continuous-style SMC (Eq. (35), mu = 10, no sampled-data sizing), the
+  /// psi ~ 0 sign rule of Eqs. (63)-(64) and the per-rotor clipping of Eq. (37).
+  kPaper = 0,
+  /// The digital law at the inner rate: the sampled-data band of ERRATA E9, the exact attitude
+  /// inversion (ERRATA E10) and the desaturating mixer (docs/envelope.md).
+  kDigital = 1
+};
+
+/// What a controller is designed from. Start from one of the named sets below and change
+/// fields; ControllerConfig<Scalar>::design(d) builds the configuration, deriving every setting
+/// from these (nothing else is read).
+template <typename Scalar>
+struct ControllerDesign {
+  SmcLaw law = SmcLaw::kDigital;
+  /// The vehicle: its full description (mixer on its own geometry and limits, the laws on its
+  /// diagonal model, Airframe::model()) ...
+  std::optional<Airframe<Scalar>> airframe{};
+  /// ... or, without one, this model with the + (or, with rotor_layout, X) frame of Eq. (17).
+  QuadParams<Scalar> quad = QuadParams<Scalar>::paper();
+  RotorLayout rotor_layout = RotorLayout::kPlus;  ///< used without an airframe only
+  /// The envelope-aware outer loop of agile() (envelope.hpp, docs/envelope.md (E1)-(E8)).
+  bool envelope = false;
+  /// The sensor noise to design for (noise_design.hpp, docs/smc.md Sec. 8); zero: none.
+  SensorNoise<Scalar> noise{};
+  /// The offset-free outer loop (disturbance_observer.hpp, docs/offset-free.md).
+  bool offset_free = false;
+  /// The path's acceleration as the MPC's input reference (docs/mpc.md, "The input reference").
+  bool acceleration_feedforward = false;
+  /// The outer loop's poles times this: the MPC weights of (E8) with omega -> k omega
+  /// (q_v / k^2, r / k^4); for the paper's weights of Table 2 the same scaling. 1: unchanged.
+  Scalar outer_speedup = Scalar(1);
+  Scalar inner_rate_hz = Scalar(1000);  ///< SMC + mixer rate [Hz]
+  Scalar outer_rate_hz = Scalar(100);   ///< MPC rate [Hz] (its model step follows)
+
+  /// @name The named designs (ControllerConfig's presets)
+  /// @{
+  static ControllerDesign paper() {
+    ControllerDesign d;
+    d.law = SmcLaw::kPaper;
+    return d;
+  }
+  static ControllerDesign digital() { return ControllerDesign{}; }
+  static ControllerDesign digital(const SensorNoise<Scalar>& n) {
+    ControllerDesign d;
+    d.noise = n;
+    return d;
+  }
+  static ControllerDesign agile() {
+    ControllerDesign d;
+    d.envelope = true;
+    return d;
+  }
+  /// The preset to fly (docs/presets.md): agile()'s envelope with the outer loop 1.5x faster
+  /// (omega = 1.5 lambda / 4, (E8)), the path's acceleration as the input reference, the
+  /// offset-free estimate, and the noise design for `n` (none for zero noise).
+  static ControllerDesign flight(const SensorNoise<Scalar>& n = SensorNoise<Scalar>{}) {
+    ControllerDesign d;
+    d.envelope = true;
+    d.noise = n;
+    d.offset_free = true;
+    d.acceleration_feedforward = true;
+    d.outer_speedup = Scalar(kFlightOuterSpeedup);
+    return d;
+  }
+  /// @}
+
+  /// flight()'s outer-loop speed-up over (E8): 1.5 dominates digital() on the gentle eights
+  /// and keeps agile()'s margin on its envelope (docs/presets.md, "How flight() was chosen").
+  static constexpr double kFlightOuterSpeedup = 1.5;
+
+  /// Every invalid choice, named `<prefix>.<field>`. Empty when valid. The noise (named
+  /// `noise.<field>`) is checked by its design, the airframe and the rest by the Controller.
+  ConfigIssues check(const std::string& prefix = "design") const {
+    ConfigIssues out;
+    if (law != SmcLaw::kPaper && law != SmcLaw::kDigital) {
+      out.push_back({prefix + ".law", double(law), "unknown SmcLaw"});
+    }
+    detail::check_positive(out, prefix + ".outer_speedup", outer_speedup);
+    if (value_of(outer_speedup) > 10.0) {
+      out.push_back({prefix + ".outer_speedup", value_of(outer_speedup), "must be at most 10"});
+    }
+    detail::check_positive(out, prefix + ".inner_rate_hz", inner_rate_hz);
+    detail::check_positive(out, prefix + ".outer_rate_hz", outer_rate_hz);
+    if (law == SmcLaw::kPaper && !noise.is_zero()) {
+      out.push_back({prefix + ".noise", value_of(noise.position_m),
+                     "the noise design sizes the digital law's band: law must be digital"});
+    }
+    return out;
+  }
+};
+
+}  // namespace smcmpc
