@@ -97,10 +97,18 @@ Outcome fly(const ControllerConfig<double>& cfg, const Airframe<double>& af,
 }
 
 /// Every flight of the issue on one airframe and preset; returns the outcomes by flight name.
-void fly_all(const std::string& file, bool agile, const std::vector<double>& rms_bounds_m) {
+enum class Design { kDigital, kAgile, kFlight };
+const char* name_of(Design d) {
+  return d == Design::kDigital ? "digital" : d == Design::kAgile ? "agile" : "flight";
+}
+
+void fly_all(const std::string& file, Design design, const std::vector<double>& rms_bounds_m) {
   const Airframe<double> af = sim::read_airframe_file(airframe_path(file));
-  const ControllerConfig<double> cfg =
-      agile ? ControllerConfig<double>::agile(af) : ControllerConfig<double>::digital(af);
+  const ControllerConfig<double> cfg = design == Design::kDigital
+                                           ? ControllerConfig<double>::digital(af)
+                                       : design == Design::kAgile
+                                           ? ControllerConfig<double>::agile(af)
+                                           : ControllerConfig<double>::flight(af);
   const ControllerConfig<double> agile_cfg = ControllerConfig<double>::agile(af);
   const double g = af.g_m_s2;
   const double cap_m_s2 = g * std::tan(agile_cfg.envelope.max_tilt_rad);
@@ -137,10 +145,10 @@ void fly_all(const std::string& file, bool agile, const std::vector<double>& rms
     const Case& cs = cases[k];
     if (rms_bounds_m[k] < 0) continue;  // left out (see the bounds' comment)
     const Outcome o = fly(cfg, af, *cs.traj, cs.duration_s, cs.from_s);
-    const std::string what = file + " " + (agile ? "agile" : "digital") + " " + cs.name;
+    const std::string what = file + " " + name_of(design) + " " + cs.name;
     if (print) {
       std::printf("| %s | %s | %s | %.4f | %.4f | %.4f | %.3f |%s\n", file.c_str(),
-                  agile ? "agile" : "digital", cs.name, o.rms_m, o.max_m, o.final_m, o.yaw_rad,
+                  name_of(design), cs.name, o.rms_m, o.max_m, o.final_m, o.yaw_rad,
                   o.ok ? "" : " FAILED");
     }
     EXPECT_TRUE(o.ok) << what;
@@ -161,22 +169,39 @@ void fly_all(const std::string& file, bool agile, const std::vector<double>& rms
 // (digital); digital's 80 % eights 1.19 m: its box |u| <= 0.2 caps it near 0.2 g, so it flies
 // that path off the reference but held (no divergence), which is what is asserted there.
 // The agile design on the two files with rotor lag (12.5 ms, micro_30g and x_1300g_unequal)
-// is not held on every flight yet and is left out where it is not: its lambda (E6) ignores the
-// lag, and on the 1.3 kg frame the attitude loop chatters through it (x step RMS 0.65 m with
-// 85 % overshoot, the 0.06 g eight lost); on the micro the 80 % eight is 1.4 m off. An open
-// part of issue 23 (its closing note has the numbers).
+// allows for it ((E6'): lambda <= 0.2 / tau_r, docs/envelope.md): before, its lambda (E6)
+// ignored the lag and on the 1.3 kg frame the attitude loop chattered through it (x step RMS
+// 0.65 m with 85 % overshoot, the 0.06 g eight lost), and the micro's 80 % eight was 1.4 m
+// off. Measured with the cap: 1.3 kg frame steps 0.22 m, eights 27 mm and 0.24 m; micro eights
+// 11 mm and 79 mm (the slower loop lags the 0.06 g eight more than E6's did: 5 mm before).
+// flight() on the same: the led input reference takes the lag of the eights away (0.06 g eights
+// 0.1-0.9 mm, 80 % eights 2.8-67 mm, against agile()'s 11-27 mm and 79-236 mm).
 const std::vector<double> kDigital = {1e-3, 0.4, 0.4, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 5e-3, 1.5};
-TEST(ClosedLoopAirframes, PaperAirframeDigital) { fly_all("paper", false, kDigital); }
+TEST(ClosedLoopAirframes, PaperAirframeDigital) { fly_all("paper", Design::kDigital, kDigital); }
 TEST(ClosedLoopAirframes, PaperAirframeAgile) {
-  fly_all("paper", true, {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 0.03, 0.2});
+  fly_all("paper", Design::kAgile, {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 0.03, 0.2});
 }
-TEST(ClosedLoopAirframes, MicroDigital) { fly_all("micro_30g", false, kDigital); }
+TEST(ClosedLoopAirframes, MicroDigital) { fly_all("micro_30g", Design::kDigital, kDigital); }
 TEST(ClosedLoopAirframes, MicroAgile) {
-  fly_all("micro_30g", true, {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 5e-3, -1});
+  fly_all("micro_30g", Design::kAgile, {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 0.015, 0.12});
 }
-TEST(ClosedLoopAirframes, UnequalXDigital) { fly_all("x_1300g_unequal", false, kDigital); }
+TEST(ClosedLoopAirframes, UnequalXDigital) {
+  fly_all("x_1300g_unequal", Design::kDigital, kDigital);
+}
 TEST(ClosedLoopAirframes, UnequalXAgile) {
-  fly_all("x_1300g_unequal", true, {1e-3, -1, -1, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, -1, -1});
+  fly_all("x_1300g_unequal", Design::kAgile,
+          {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 0.04, 0.35});
+}
+TEST(ClosedLoopAirframes, PaperAirframeFlight) {
+  fly_all("paper", Design::kFlight, {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 1e-3, 0.01});
+}
+TEST(ClosedLoopAirframes, MicroFlight) {
+  fly_all("micro_30g", Design::kFlight,
+          {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 1e-3, 0.01});
+}
+TEST(ClosedLoopAirframes, UnequalXFlight) {
+  fly_all("x_1300g_unequal", Design::kFlight,
+          {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 3e-3, 0.1});
 }
 
 // Driven out of its envelope: the paper's airframe under digital(), whose box |u| <= 0.2 caps

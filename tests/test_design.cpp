@@ -102,29 +102,26 @@ TEST(Design, NamedPresetsAreTheHandCompositions) {
   }
 }
 
-// flight(): agile() with the outer loop's poles 1.5x faster ((E8): q_v / 1.5^2, r / 1.5^4),
-// the offset-free estimate and the input reference; with noise, the noise design first (at the
-// digital law's slopes), then agile's.
-TEST(Design, FlightIsAgileFasterOffsetFreeWithTheInputReference) {
+// flight(): agile() with the offset-free estimate and the input reference read 2.4 / lambda
+// ahead ((F1)); with noise, the noise design first (at the digital law's slopes), then agile's.
+TEST(Design, FlightIsAgileOffsetFreeWithTheLedInputReference) {
   const Cfg agile = Cfg::agile();
   const Cfg flight = Cfg::flight();
   EXPECT_TRUE(flight.envelope.enabled);
   EXPECT_TRUE(flight.offset_free.enabled);
   EXPECT_TRUE(flight.acceleration_feedforward);
   EXPECT_EQ(flight.mixer_mode, MixerMode::kDesaturate);
-  EXPECT_DOUBLE_EQ(flight.mpc.Q(0, 0), agile.mpc.Q(0, 0));
-  EXPECT_DOUBLE_EQ(flight.mpc.Q(1, 1), agile.mpc.Q(1, 1) / 2.25);
-  EXPECT_DOUBLE_EQ(flight.mpc.Q(3, 3), agile.mpc.Q(3, 3) / 2.25);
-  EXPECT_DOUBLE_EQ(flight.mpc.R(0, 0), agile.mpc.R(0, 0) / (2.25 * 2.25));
+  EXPECT_EQ(flight.mpc.Q, agile.mpc.Q);
+  EXPECT_EQ(flight.mpc.R, agile.mpc.R);
   EXPECT_EQ(flight.smc.lambda_phi, agile.smc.lambda_phi);
+  EXPECT_DOUBLE_EQ(flight.feedforward_lead_s, 2.4 / agile.smc.lambda_phi);
+  EXPECT_EQ(agile.feedforward_lead_s, 0.0);
 
   const SensorNoise<double> n = SensorNoise<double>::typical();
   Cfg hand = hand_digital();
   apply_noise_design(hand, n);
   apply_agile_design(hand);
-  hand.mpc.Q(1, 1) /= 2.25;
-  hand.mpc.Q(3, 3) /= 2.25;
-  hand.mpc.R /= 2.25 * 2.25;
+  hand.feedforward_lead_s = 2.4 / hand.smc.lambda_phi;
   hand.offset_free.enabled = true;
   hand.acceleration_feedforward = true;
   expect_same_commands(Cfg::flight(n), hand, "flight(noise)");
@@ -146,9 +143,34 @@ TEST(Design, RatesFollowTheDesign) {
   EXPECT_DOUBLE_EQ(c.mpc.dt_s, 1.0 / 50.0);
   Controller<double> ctrl(c);  // a valid configuration
   EXPECT_EQ(ctrl.config().rate_ratio(), 10);
+  Design fast = Design::agile();
+  fast.outer_speedup = 2.0;  // (E8) with omega -> 2 omega: q_v / 4, r / 16
+  const Cfg f = Cfg::design(fast), a = Cfg::agile();
+  EXPECT_DOUBLE_EQ(f.mpc.Q(1, 1), a.mpc.Q(1, 1) / 4.0);
+  EXPECT_DOUBLE_EQ(f.mpc.R(1, 1), a.mpc.R(1, 1) / 16.0);
+  EXPECT_EQ(f.mpc.Q(0, 0), a.mpc.Q(0, 0));
   Design p = Design::paper();
   p.inner_rate_hz = 500.0;
   EXPECT_EQ(Cfg::design(p).smc_options.period_s, 0.0);  // the paper's law stays continuous
+}
+
+// The rotors' time constant the envelope design allows for: stated, or the airframe's.
+TEST(Design, RotorTimeConstantCapsTheEnvelopeDesign) {
+  Design d = Design::flight();
+  d.rotor_time_constant_s = 0.03;
+  const Cfg slow = Cfg::design(d);
+  EXPECT_NEAR(slow.smc.lambda_phi, 0.2 / 0.03, 1e-12);
+  EXPECT_NEAR(slow.feedforward_lead_s, 2.4 * 0.03 / 0.2, 1e-12);  // (F1) follows the slope
+  Airframe<double> af = x_frame();
+  af.rotor_time_constant_s = 0.025;
+  EXPECT_NEAR(Cfg::flight(af).smc.lambda_phi, 0.2 / 0.025, 1e-12);
+  Design over = Design::flight();
+  over.airframe = af;
+  over.rotor_time_constant_s = 0.0;  // stated: ideal rotors, whatever the airframe says
+  EXPECT_EQ(Cfg::design(over).smc.lambda_phi, Cfg::agile(x_frame()).smc.lambda_phi);
+  Design neg = Design::flight();
+  neg.rotor_time_constant_s = -0.01;
+  EXPECT_THROW((void)Cfg::design(neg), ConfigError);
 }
 
 TEST(Design, InvalidChoicesAreRefusedByName) {

@@ -153,6 +153,30 @@ TEST(AgileDesign, FollowsTheAirframe) {
   EXPECT_NEAR(AgileDesign<double>::from(stiff).lambda_att, lambda / std::sqrt(2.0), 1e-9);
 }
 
+// (E6'): rotors of time constant tau_r cap the slope at 0.2 / tau_r, and the reserve (E7) and
+// the outer loop (E8) follow the capped slope; a cap above (E6)'s slope changes nothing.
+TEST(AgileDesign, RotorLagCapsTheSlope) {
+  const QuadParams<double> q = QuadParams<double>::paper();
+  const AgileDesign<double> ideal = AgileDesign<double>::from(q);
+  const AgileDesign<double> slow = AgileDesign<double>::from(q, q.l_m, q.l_m, 0.03);
+  EXPECT_NEAR(slow.lambda_att, 0.2 / 0.03, 1e-12);
+  const double f_max = q.b_Ns2 * q.omega_sq_max();
+  const double rho = 0.008 * slow.lambda_att * slow.lambda_att * 0.35 / (q.l_m * 4 * f_max);
+  EXPECT_NEAR(slow.thrust_reserve, std::max(rho, 0.05), 1e-12);
+  const double w = slow.lambda_att / 4;
+  EXPECT_NEAR(slow.r_input, 100 * q.g_m_s2 * q.g_m_s2 / (w * w * w * w), 1e-6);
+  const AgileDesign<double> fast_rotors = AgileDesign<double>::from(q, q.l_m, q.l_m, 0.01);
+  EXPECT_EQ(fast_rotors.lambda_att, ideal.lambda_att);  // 20 > 14.85
+  // The one-argument design takes an airframe's own time constant.
+  Airframe<double> af = Airframe<double>::paper();
+  af.rotor_time_constant_s = 0.03;
+  EXPECT_NEAR(ControllerConfig<double>::agile(af).smc.lambda_phi, 0.2 / 0.03, 1e-12);
+  ControllerConfig<double> c = ControllerConfig<double>::digital(af);
+  apply_agile_design(c);
+  EXPECT_NEAR(c.smc.lambda_theta, 0.2 / 0.03, 1e-12);
+  EXPECT_EQ(ControllerConfig<double>::agile().smc.lambda_phi, ideal.lambda_att);
+}
+
 // agile() sets what it says, and digital() is untouched by it.
 TEST(AgileDesign, PresetSetsTheDesignAndLeavesDigitalAlone) {
   const ControllerConfig<double> a = ControllerConfig<double>::agile();

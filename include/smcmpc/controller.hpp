@@ -140,7 +140,7 @@ struct OuterHold {
   /// The held MPC move [u_x, u_y] (Eq. (62)).
   Vec2<Scalar> u_xy = Vec2<Scalar>::Zero();
   Scalar phi_r = Scalar(0), theta_r = Scalar(0);          ///< [rad]
-  Scalar phi_r_dot = Scalar(0), theta_r_dot = Scalar(0);  ///< [rad/s] (kFromPlan only)
+  Scalar phi_r_dot = Scalar(0), theta_r_dot = Scalar(0);  ///< [rad/s] (kFromPlan, kFromYaw)
   Scalar t_s = Scalar(0);                                 ///< time of the outer step [s]
   /// Yaw and altitude references at t_s (the fallback for a NaN trajectory or reference).
   InnerReference<Scalar> inner_ref{};
@@ -160,7 +160,7 @@ struct OuterHold {
 /// @var OuterHold::phi_r
 /// Held roll reference [rad].
 /// @var OuterHold::phi_r_dot
-/// Its rate [rad/s] (kFromPlan only).
+/// Its rate [rad/s] (kFromPlan, kFromYaw).
 
 /// The cascade of Fig. 2.
 template <typename Scalar, int N = 10>
@@ -259,7 +259,7 @@ class Controller {
     if (config_.acceleration_feedforward) {
       Eigen::Matrix<Scalar, 2, N> acc;
       for (int i = 0; i < N; ++i) {
-        traj.evaluate(t_s + Scalar(i) * config_.mpc.dt_s, p);
+        traj.evaluate(t_s + Scalar(i) * config_.mpc.dt_s + config_.feedforward_lead_s, p);
         acc.col(i) << p.acc_m_s2(0), p.acc_m_s2(1);
       }
       feed_forward(acc);
@@ -487,6 +487,9 @@ class Controller {
     hold_.phi_r_dot = Scalar(0);
     hold_.theta_r_dot = Scalar(0);
     if (config_.reference_rates == ReferenceRates::kFromPlan) plan_rates(x(kPsi), ang);
+    if (config_.reference_rates == ReferenceRates::kFromYaw && inner_ok) {
+      yaw_rates(u, x(kPsi), inner_now.psi_dot_rad_s, ang);
+    }
     hold_.t_s = t_s;
     if (inner_ok) hold_.inner_ref = inner_now;
     hold_.valid = true;
@@ -506,7 +509,7 @@ class Controller {
     SmcReference<Scalar> ref;
     ref.phi = hold_.phi_r;
     ref.theta = hold_.theta_r;
-    if (config_.reference_rates == ReferenceRates::kFromPlan && is_finite(t_s)) {
+    if (config_.reference_rates != ReferenceRates::kZero && is_finite(t_s)) {
       const Scalar tau = t_s - hold_.t_s;  // first-order hold between outer steps
       ref.phi = hold_.phi_r + hold_.phi_r_dot * tau;
       ref.theta = hold_.theta_r + hold_.theta_r_dot * tau;
@@ -601,6 +604,20 @@ class Controller {
     const Scalar k = config_.quad.mass_kg / mpc_.model_thrust_N();  // 1 / (F_z / m)
     for (int i = 0; i < N; ++i) ur.template segment<2>(2 * i) = acc_m_s2.col(i) * k;
     (void)mpc_.set_input_reference(ur);
+  }
+
+  /// ReferenceRates::kFromYaw: the rates of the held move's angles as the yaw turns at the
+  /// path's rate (Eqs. (63)-(64) at psi and at psi + psi_r_dot dt).
+  void yaw_rates(const Vec2<Scalar>& u, const Scalar& psi, const Scalar& psi_dot,
+                 const AttitudeAngles<Scalar>& now) noexcept {
+    const Scalar dt = config_.mpc.dt_s;
+    AttitudeAngles<Scalar> next;
+    if (attitude_reference(u, psi + psi_dot * dt, config_.attitude_mode, next) ==
+        Status::kNonFiniteInput) {
+      return;
+    }
+    hold_.phi_r_dot = (next.phi_rad - now.phi_rad) / dt;
+    hold_.theta_r_dot = (next.theta_rad - now.theta_rad) / dt;
   }
 
   /// ReferenceRates::kFromPlan: the angle rates implied by the planned u(k+1) at the same yaw.

@@ -30,18 +30,6 @@
 
 namespace smcmpc {
 
-/// Where the roll and pitch reference rates come from.
-enum class ReferenceRates : std::uint8_t {
-  kZero = 0,     ///< zero rates and accelerations (the paper, end of Sec. III-B)
-  kFromPlan = 1  ///< rate from the MPC's plan: (angle(u(k+1)) - angle(u(k))) / dt, with the
-                 ///< angle ramped at that rate between outer steps; accelerations zero
-};
-
-/// Short stable name, for logs.
-constexpr const char* to_string(ReferenceRates r) noexcept {
-  return r == ReferenceRates::kZero ? "zero" : "from_plan";
-}
-
 /// When the controller says it has lost the vehicle (Status::kLossOfControl, step() only): the
 /// vehicle has left what the controller can hold. Either criterion, held for its time, sets it;
 /// it clears when the criterion does.
@@ -79,6 +67,9 @@ void apply_noise_design(ControllerConfig<Scalar>& c, const SensorNoise<Scalar>& 
 /// The envelope-aware design of ControllerConfig::agile() (envelope.hpp).
 template <typename Scalar>
 void apply_agile_design(ControllerConfig<Scalar>& c);
+/// ... allowing for rotors of this time constant [s] (envelope.hpp, (E6')).
+template <typename Scalar>
+void apply_agile_design(ControllerConfig<Scalar>& c, const Scalar& rotor_time_constant_s);
 
 /// Everything the controller needs. Start from paper() or digital() and change fields.
 template <typename Scalar>
@@ -124,6 +115,10 @@ struct ControllerConfig {
   /// The path's own acceleration as the MPC's input reference (step() on a Trajectory only):
   /// Eq. (55)'s input term on the move beyond what the path needs (Mpc::set_input_reference).
   bool acceleration_feedforward = false;
+  /// How far ahead of each horizon node the path's acceleration is read [s] (step() on a
+  /// Trajectory with acceleration_feedforward): the inner loop's lag behind the reference
+  /// angles, led (docs/mpc.md, "The input reference"). 0: at the node, as Eq. (55).
+  Scalar feedforward_lead_s = Scalar(0);
 
   /// The configuration a design describes (design.hpp), every setting derived from its
   /// choices in one order: the law's base (paper or digital), the vehicle, the rates, the
@@ -154,7 +149,11 @@ struct ControllerConfig {
       c.mpc.dt_s = Scalar(1) / d.outer_rate_hz;  // the MPC's model step is its sample time
     }
     if (!d.noise.is_zero()) apply_noise_design(c, d.noise);
-    if (d.envelope) apply_agile_design(c);
+    if (d.envelope) {
+      apply_agile_design(c, d.rotor_time_constant_s ? *d.rotor_time_constant_s
+                            : d.airframe            ? Scalar(d.airframe->rotor_time_constant_s)
+                                                    : Scalar(0));
+    }
     if (value_of(d.outer_speedup) != 1.0) {
       // (E8): q_v = 2 q_p / omega^2, r = q_p g^2 / omega^4; omega -> k omega.
       const Scalar k2 = d.outer_speedup * d.outer_speedup;
@@ -164,6 +163,15 @@ struct ControllerConfig {
     }
     c.offset_free.enabled = d.offset_free;
     c.acceleration_feedforward = d.acceleration_feedforward;
+    c.reference_rates = d.reference_rates;
+    if (d.feedforward_lead_s) {
+      c.feedforward_lead_s = *d.feedforward_lead_s;
+    } else if (d.envelope && d.acceleration_feedforward) {
+      const Scalar& lambda = value_of(c.smc.lambda_phi) < value_of(c.smc.lambda_theta)
+                                 ? c.smc.lambda_phi
+                                 : c.smc.lambda_theta;
+      c.feedforward_lead_s = Scalar(ControllerDesign<Scalar>::kLeadPerSlope) / lambda;  // (F1)
+    }
     return c;
   }
 
@@ -269,6 +277,11 @@ struct ControllerConfig {
   ConfigIssues check_wiring(const std::string& prefix = "controller") const {
     ConfigIssues out;
     detail::check_positive(out, prefix + ".inner_rate_hz", inner_rate_hz);
+    detail::check_nonnegative(out, prefix + ".feedforward_lead_s", feedforward_lead_s);
+    if (value_of(feedforward_lead_s) > 1.0) {
+      out.push_back({prefix + ".feedforward_lead_s", value_of(feedforward_lead_s),
+                     "must be at most 1 s"});
+    }
     detail::check_positive(out, prefix + ".outer_rate_hz", outer_rate_hz);
     if (attitude_mode != AttitudeMode::kExact && attitude_mode != AttitudeMode::kPaperSignRule) {
       out.push_back({prefix + ".attitude_mode", double(attitude_mode), "unknown AttitudeMode"});
@@ -296,7 +309,8 @@ struct ControllerConfig {
       const ConfigIssues e = envelope.check(prefix + ".envelope");
       out.insert(out.end(), e.begin(), e.end());
     }
-    if (reference_rates != ReferenceRates::kZero && reference_rates != ReferenceRates::kFromPlan) {
+    if (reference_rates != ReferenceRates::kZero && reference_rates != ReferenceRates::kFromPlan &&
+        reference_rates != ReferenceRates::kFromYaw) {
       out.push_back(
           {prefix + ".reference_rates", double(reference_rates), "unknown ReferenceRates"});
     }

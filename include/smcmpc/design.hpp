@@ -9,7 +9,9 @@
 /// | digital()                   | digital | off      | none   | off         | off         | 1       |
 /// | digital(SensorNoise)        | digital | off      | stated | off         | off         | 1       |
 /// | agile()                     | digital | on       | none   | off         | off         | 1       |
-/// | flight(), flight(noise)     | digital | on       | stated | on          | on          | 1.5     |
+/// | flight(), flight(noise)     | digital | on       | stated | on          | on, led     | 1       |
+///
+/// (flight() also takes the roll and pitch reference rates from the path's yaw.)
 ///
 /// flight() is the one to fly (docs/presets.md says why and what it was measured against).
 /// This file holds the choices only; controller_config.hpp includes it.
@@ -28,6 +30,24 @@
 #include "smcmpc/types.hpp"
 
 namespace smcmpc {
+
+/// Where the roll and pitch reference rates come from.
+enum class ReferenceRates : std::uint8_t {
+  kZero = 0,     ///< zero rates and accelerations (the paper, end of Sec. III-B)
+  kFromPlan = 1,  ///< rate from the MPC's plan: (angle(u(k+1)) - angle(u(k))) / dt, with the
+                  ///< angle ramped at that rate between outer steps; accelerations zero
+  /// rate from the path's yaw: (angle(u(k), psi + psi_r_dot dt) - angle(u(k), psi)) / dt, the
+  /// turn a held tilt makes in the body frame as the vehicle yaws (Eqs. (63)-(64)), ramped
+  /// between outer steps; accelerations zero
+  kFromYaw = 2
+};
+
+/// Short stable name, for logs.
+constexpr const char* to_string(ReferenceRates r) noexcept {
+  return r == ReferenceRates::kZero       ? "zero"
+         : r == ReferenceRates::kFromPlan ? "from_plan"
+                                          : "from_yaw";
+}
 
 /// The inner loop's law.
 enum class SmcLaw : std::uint8_t {
@@ -53,12 +73,25 @@ struct ControllerDesign {
   RotorLayout rotor_layout = RotorLayout::kPlus;  ///< used without an airframe only
   /// The envelope-aware outer loop of agile() (envelope.hpp, docs/envelope.md (E1)-(E8)).
   bool envelope = false;
+  /// The rotors' first-order time constant the envelope design allows for [s] ((E6'): the roll
+  /// and pitch slope at most 0.2 / tau_r, the outer loop following). Unset: the airframe's
+  /// Airframe::rotor_time_constant_s, or none (the paper's ideal rotors) without an airframe.
+  /// State your rotors' slowest: a design for ideal rotors rings on slow ones (docs/presets.md).
+  std::optional<Scalar> rotor_time_constant_s{};
   /// The sensor noise to design for (noise_design.hpp, docs/smc.md Sec. 8); zero: none.
   SensorNoise<Scalar> noise{};
   /// The offset-free outer loop (disturbance_observer.hpp, docs/offset-free.md).
   bool offset_free = false;
   /// The path's acceleration as the MPC's input reference (docs/mpc.md, "The input reference").
   bool acceleration_feedforward = false;
+  /// How far ahead the input reference reads the path [s] (ControllerConfig::
+  /// feedforward_lead_s). Unset: with the envelope design, kLeadPerSlope / lambda (the roll and
+  /// pitch slope it set: the attitude loop's lag behind the reference angles, docs/presets.md
+  /// (F1)); else 0.
+  std::optional<Scalar> feedforward_lead_s{};
+  /// Where the roll and pitch reference rates come from (controller_config.hpp; zero, as in
+  /// the paper; flight(): from the path's yaw, so that a tilt held against a wind turns with it).
+  ReferenceRates reference_rates = ReferenceRates::kZero;
   /// The outer loop's poles times this: the MPC weights of (E8) with omega -> k omega
   /// (q_v / k^2, r / k^4); for the paper's weights of Table 2 the same scaling. 1: unchanged.
   Scalar outer_speedup = Scalar(1);
@@ -83,23 +116,23 @@ struct ControllerDesign {
     d.envelope = true;
     return d;
   }
-  /// The preset to fly (docs/presets.md): agile()'s envelope with the outer loop 1.5x faster
-  /// (omega = 1.5 lambda / 4, (E8)), the path's acceleration as the input reference, the
-  /// offset-free estimate, and the noise design for `n` (none for zero noise).
+  /// The preset to fly (docs/presets.md): agile()'s envelope, the path's acceleration as the
+  /// input reference read kLeadPerSlope / lambda ahead ((F1)), the offset-free estimate, and
+  /// the noise design for `n` (none for zero noise).
   static ControllerDesign flight(const SensorNoise<Scalar>& n = SensorNoise<Scalar>{}) {
     ControllerDesign d;
     d.envelope = true;
     d.noise = n;
     d.offset_free = true;
     d.acceleration_feedforward = true;
-    d.outer_speedup = Scalar(kFlightOuterSpeedup);
+    d.reference_rates = ReferenceRates::kFromYaw;
     return d;
   }
   /// @}
 
-  /// flight()'s outer-loop speed-up over (E8): 1.5 dominates digital() on the gentle eights
-  /// and keeps agile()'s margin on its envelope (docs/presets.md, "How flight() was chosen").
-  static constexpr double kFlightOuterSpeedup = 1.5;
+  /// (F1): the input reference's lead in units of 1 / lambda (docs/presets.md, "How flight()
+  /// was chosen": the figure-eights' RMS is least near 2.4 / lambda on the paper's airframe).
+  static constexpr double kLeadPerSlope = 2.4;
 
   /// Every invalid choice, named `<prefix>.<field>`. Empty when valid. The noise (named
   /// `noise.<field>`) is checked by its design, the airframe and the rest by the Controller.
@@ -111,6 +144,12 @@ struct ControllerDesign {
     detail::check_positive(out, prefix + ".outer_speedup", outer_speedup);
     if (value_of(outer_speedup) > 10.0) {
       out.push_back({prefix + ".outer_speedup", value_of(outer_speedup), "must be at most 10"});
+    }
+    if (rotor_time_constant_s) {
+      detail::check_nonnegative(out, prefix + ".rotor_time_constant_s", *rotor_time_constant_s);
+    }
+    if (feedforward_lead_s) {
+      detail::check_nonnegative(out, prefix + ".feedforward_lead_s", *feedforward_lead_s);
     }
     detail::check_positive(out, prefix + ".inner_rate_hz", inner_rate_hz);
     detail::check_positive(out, prefix + ".outer_rate_hz", outer_rate_hz);

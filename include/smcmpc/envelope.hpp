@@ -87,12 +87,15 @@ EnvelopeBounds<Scalar> envelope_bounds(const EnvelopeSettings<Scalar>& e,
 template <typename Scalar>
 struct AgileDesign {
   Scalar max_tilt_rad;    ///< (E5) min(0.7, acos(m g / F_av))
-  Scalar lambda_att;      ///< (E6) 0.9 sqrt(l b w_max^2 / (I theta_max)) [1/s]
+  Scalar lambda_att;      ///< (E6) 0.9 sqrt(l b w_max^2 / (I theta_max)), at most (E6') [1/s]
   Scalar thrust_reserve;  ///< (E7) (I_xx + I_yy) lambda^2 (theta_max / 2) / (l 4 b w_max^2)
   Scalar outer_omega;     ///< (E8) lambda / 4 [rad/s]
   Scalar q_position;      ///< Table 2's 100
   Scalar q_velocity;      ///< (E8) 2 q_p / omega^2
   Scalar r_input;         ///< (E8) q_p g^2 / omega^4
+
+  /// The rotor lag the roll and pitch slope allows for (E6'): lambda tau_r <= this.
+  static constexpr double kLagSlope = 0.2;
 
   /// For the + frame of q (the paper's design): the torque arm of (E6)-(E7) is l_m.
   static AgileDesign from(const QuadParams<Scalar>& q) { return from(q, q.l_m, q.l_m); }
@@ -101,8 +104,13 @@ struct AgileDesign {
   /// thrust limit about x_B and y_B (Mixer::authority() over b w_max^2): l_m for the + frame,
   /// sqrt(2) l_m for an X frame at the same arm (two rotors push each way). The axis with the
   /// smaller angular authority arm f_max / I sets lambda (E6) and the reserve (E7).
+  /// rotor_time_constant_s > 0: the rotors' first-order lag tau_r [s] the design allows for;
+  /// the slope is then at most (E6') lambda <= kLagSlope / tau_r (docs/envelope.md: beyond it
+  /// the attitude loop with the lag in it rings and the rotors saturate), and the reserve (E7)
+  /// and the outer loop (E8) follow the lower slope.
   static AgileDesign from(const QuadParams<Scalar>& q, const Scalar& arm_roll_m,
-                          const Scalar& arm_pitch_m) {
+                          const Scalar& arm_pitch_m,
+                          const Scalar& rotor_time_constant_s = Scalar(0)) {
     using std::acos;
     using std::sqrt;
     AgileDesign d;
@@ -121,6 +129,10 @@ struct AgileDesign {
     const Scalar level = acos(q.hover_thrust_N() / (Scalar(0.8) * F_max));
     if (value_of(level) < value_of(theta)) theta = level;
     d.lambda_att = Scalar(0.9) * sqrt(arm * f_max / (I * theta));  // (E6)
+    if (value_of(rotor_time_constant_s) > 0.0) {
+      const Scalar cap = Scalar(kLagSlope) / rotor_time_constant_s;  // (E6')
+      if (value_of(cap) < value_of(d.lambda_att)) d.lambda_att = cap;
+    }
     d.thrust_reserve = (q.Ixx_kgm2 + q.Iyy_kgm2) * d.lambda_att * d.lambda_att *
                        (theta / Scalar(2)) / (arm * F_max);  // (E7)
     if (value_of(d.thrust_reserve) < 0.05) d.thrust_reserve = Scalar(0.05);
@@ -147,8 +159,12 @@ struct AgileDesign {
 ///    SMC's sampled-data sizing of ERRATA E9 unchanged (SmcOptions::sampled);
 ///  - MPC weights placing the unconstrained outer loop's poles at a critically damped pair of
 ///    (E8), four times slower than the attitude loop.
+///
+/// rotor_time_constant_s: the rotors' lag the design allows for ((E6'), AgileDesign::from); the
+/// one-argument form takes the airframe's (Airframe::rotor_time_constant_s) when c describes
+/// one (RotorLayout::kAirframe), else none (the paper's ideal rotors).
 template <typename Scalar>
-void apply_agile_design(ControllerConfig<Scalar>& c) {
+void apply_agile_design(ControllerConfig<Scalar>& c, const Scalar& rotor_time_constant_s) {
   Scalar arm_roll = c.quad.l_m, arm_pitch = c.quad.l_m;  // the + frame
   if (c.rotor_layout == RotorLayout::kX) {
     using std::sqrt;
@@ -159,7 +175,8 @@ void apply_agile_design(ControllerConfig<Scalar>& c) {
     arm_roll = a(0) / f_max;
     arm_pitch = a(1) / f_max;
   }
-  const AgileDesign<Scalar> d = AgileDesign<Scalar>::from(c.quad, arm_roll, arm_pitch);
+  const AgileDesign<Scalar> d =
+      AgileDesign<Scalar>::from(c.quad, arm_roll, arm_pitch, rotor_time_constant_s);
   c.mixer_mode = MixerMode::kDesaturate;
   c.envelope.enabled = true;
   c.envelope.thrust_reserve = d.thrust_reserve;
@@ -175,6 +192,13 @@ void apply_agile_design(ControllerConfig<Scalar>& c) {
   c.mpc.Q(0, 0) = c.mpc.Q(2, 2) = d.q_position;
   c.mpc.Q(1, 1) = c.mpc.Q(3, 3) = d.q_velocity;
   c.mpc.R = Mat2<Scalar>::Identity() * d.r_input;
+}
+
+template <typename Scalar>
+void apply_agile_design(ControllerConfig<Scalar>& c) {
+  apply_agile_design(c, c.rotor_layout == RotorLayout::kAirframe
+                            ? Scalar(c.airframe.rotor_time_constant_s)
+                            : Scalar(0));
 }
 
 }  // namespace smcmpc

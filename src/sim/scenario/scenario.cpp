@@ -119,6 +119,12 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
     if (ir != nullptr) design.inner_rate_hz = Obj::as_number(*ir, co->at("inner_rate_hz"));
     const json* orate = co->get("outer_rate_hz");
     if (orate != nullptr) design.outer_rate_hz = Obj::as_number(*orate, co->at("outer_rate_hz"));
+    // The rotors' time constant the envelope design allows for ((E6'); default: the
+    // airframe's, or none).
+    const json* tau = co->get("rotor_time_constant_s");
+    if (tau != nullptr) {
+      design.rotor_time_constant_s = Obj::as_number(*tau, co->at("rotor_time_constant_s"));
+    }
   }
   if (design_noise) design.noise = *design_noise;
   throw_issues(design.check(), {{"design", "scenario.controller"}});
@@ -157,9 +163,12 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
         {{"exact", AttitudeMode::kExact}, {"paper_sign_rule", AttitudeMode::kPaperSignRule}});
     co->choice<ReferenceRates>(
         "reference_rates", cfg.reference_rates,
-        {{"zero", ReferenceRates::kZero}, {"from_plan", ReferenceRates::kFromPlan}});
+        {{"zero", ReferenceRates::kZero},
+         {"from_plan", ReferenceRates::kFromPlan},
+         {"from_yaw", ReferenceRates::kFromYaw}});
     co->boolean("allow_mpc_dt_mismatch", cfg.allow_mpc_dt_mismatch);
     co->boolean("acceleration_feedforward", cfg.acceleration_feedforward);
+    co->number("feedforward_lead_s", cfg.feedforward_lead_s);
     co->finish();
   }
   s.preset = preset_name;
