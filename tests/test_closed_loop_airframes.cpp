@@ -172,10 +172,11 @@ void fly_all(const std::string& file, Design design, const std::vector<double>& 
 // allows for it ((E6'): lambda <= 0.2 / tau_r, docs/envelope.md): before, its lambda (E6)
 // ignored the lag and on the 1.3 kg frame the attitude loop chattered through it (x step RMS
 // 0.65 m with 85 % overshoot, the 0.06 g eight lost), and the micro's 80 % eight was 1.4 m
-// off. Measured with the cap: 1.3 kg frame steps 0.22 m, eights 27 mm and 0.24 m; micro eights
-// 11 mm and 79 mm (the slower loop lags the 0.06 g eight more than E6's did: 5 mm before).
-// flight() on the same: the led input reference takes the lag of the eights away (0.06 g eights
-// 0.1-0.9 mm, 80 % eights 2.8-67 mm, against agile()'s 11-27 mm and 79-236 mm).
+// off. Measured with the caps (E6'), (E6''): 1.3 kg frame steps 0.23 m, eights 27 mm and
+// 0.22 m; micro eights 11 mm and 82 mm (the slower loop lags the 0.06 g eight more than E6's
+// did: 5 mm before). flight() on the same: the led input reference takes the lag of the eights
+// away (0.06 g eights 0.1-0.5 mm, 80 % eights 5.0-21.5 mm, against agile()'s 11-27 mm and
+// 82-223 mm).
 const std::vector<double> kDigital = {1e-3, 0.4, 0.4, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 5e-3, 1.5};
 TEST(ClosedLoopAirframes, PaperAirframeDigital) { fly_all("paper", Design::kDigital, kDigital); }
 TEST(ClosedLoopAirframes, PaperAirframeAgile) {
@@ -201,7 +202,7 @@ TEST(ClosedLoopAirframes, MicroFlight) {
 }
 TEST(ClosedLoopAirframes, UnequalXFlight) {
   fly_all("x_1300g_unequal", Design::kFlight,
-          {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 3e-3, 0.1});
+          {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 2e-3, 0.04});
 }
 
 // Driven out of its envelope: the paper's airframe under digital(), whose box |u| <= 0.2 caps

@@ -20,6 +20,7 @@ template struct ControllerConfig<test::AD>;
 
 namespace {
 
+using smcmpc::AttitudeAngles;
 using smcmpc::AttitudeMode;
 using smcmpc::Controller;
 using smcmpc::ControllerConfig;
@@ -375,6 +376,80 @@ TEST(ControllerWiring, ReferenceRatesFromPlanAreNonzeroAndRampTheAngle) {
   const LoopStats st = fly_sampled(c2, t2, at(0, 0, 0), 3.0);
   expect_within_bounds(st, cfg);
   EXPECT_LT((st.final_state.head<3>() - Eigen::Vector3d(1, -1, 0)).norm(), 0.5);
+}
+
+/// A point to hold while the yaw turns at a constant rate [rad/s].
+class YawRamp final : public smcmpc::Trajectory<double> {
+ public:
+  explicit YawRamp(double rate_rad_s) : rate_(rate_rad_s) {}
+  void evaluate(const double& t_s, TrajectoryPoint<double>& out) const noexcept override {
+    out = TrajectoryPoint<double>{};
+    out.yaw_rad = rate_ * t_s;
+    out.yaw_rate_rad_s = rate_;
+  }
+
+ private:
+  double rate_;
+};
+
+// kFromYaw: the held move's angles turn as the yaw does, at the rate Eqs. (63)-(64) give for
+// psi and psi + psi_r_dot dt (computed here from attitude_reference alone), ramped between
+// outer steps; with the yaw still, the rates are zero (the paper's).
+TEST(ControllerWiring, ReferenceRatesFromYawTurnTheHeldTilt) {
+  auto cfg = ControllerConfig<double>::digital();
+  cfg.reference_rates = smcmpc::ReferenceRates::kFromYaw;
+  State<double> x = at(0.3, -0.2, 0);  // off the point: a tilted move
+  x(si::kPsi) = 0.4;
+  for (const double rate : {0.8, 0.0}) {
+    Controller<double> ctrl(cfg);
+    const YawRamp path(rate);
+    ControllerOutput<double> o0, o5;
+    ASSERT_EQ(ctrl.step(0.0, x, path, o0), Status::kOk);
+    ASSERT_GT(o0.u_xy.norm(), 0.01);
+    AttitudeAngles<double> now, next;
+    ASSERT_EQ(smcmpc::attitude_reference(o0.u_xy, 0.4, cfg.attitude_mode, now), Status::kOk);
+    ASSERT_EQ(smcmpc::attitude_reference(o0.u_xy, 0.4 + rate * cfg.mpc.dt_s, cfg.attitude_mode, next),
+              Status::kOk);
+    EXPECT_NEAR(o0.phi_r, now.phi_rad, 1e-15);
+    EXPECT_NEAR(o0.phi_r_dot, (next.phi_rad - now.phi_rad) / cfg.mpc.dt_s, 1e-12);
+    EXPECT_NEAR(o0.theta_r_dot, (next.theta_rad - now.theta_rad) / cfg.mpc.dt_s, 1e-12);
+    if (rate > 0.0) {
+      EXPECT_GT(std::abs(o0.phi_r_dot) + std::abs(o0.theta_r_dot), 1e-3);
+    } else {
+      EXPECT_EQ(o0.phi_r_dot, 0.0);
+      EXPECT_EQ(o0.theta_r_dot, 0.0);
+    }
+    for (int k = 1; k <= 5; ++k) ASSERT_EQ(ctrl.step(k * 1e-3, x, path, o5), Status::kOk);
+    EXPECT_NEAR(o5.phi_r, o0.phi_r + 5e-3 * o0.phi_r_dot, 1e-15);
+  }
+}
+
+// feedforward_lead_s: the input reference reads the path that far ahead. On a path whose
+// acceleration steps at t = 0.05 s, a lead of 0.06 s puts the step into the first outer step's
+// reference, so its move differs from the unled controller's; a negative or > 1 s lead is
+// refused by name.
+TEST(ControllerWiring, FeedforwardLeadReadsThePathAhead) {
+  class AccStep final : public smcmpc::Trajectory<double> {
+   public:
+    void evaluate(const double& t_s, TrajectoryPoint<double>& out) const noexcept override {
+      out = TrajectoryPoint<double>{};
+      if (t_s >= 0.05) out.acc_m_s2 << 1.0, 0.0, 0.0;
+    }
+  } path;
+  auto cfg = ControllerConfig<double>::digital();
+  cfg.acceleration_feedforward = true;
+  Controller<double> plain(cfg);
+  cfg.feedforward_lead_s = 0.06;
+  Controller<double> led(cfg);
+  ControllerOutput<double> a, b;
+  const State<double> x = at(0, 0, 0);
+  ASSERT_EQ(plain.step(0.0, x, path, a), Status::kOk);
+  ASSERT_EQ(led.step(0.0, x, path, b), Status::kOk);
+  EXPECT_GT(b.u_xy(0), a.u_xy(0) + 1e-4);
+  for (const double bad : {-0.01, 1.5}) {
+    cfg.feedforward_lead_s = bad;
+    EXPECT_TRUE(has_field(Controller<double>::check(cfg), "controller.feedforward_lead_s"));
+  }
 }
 
 // ---------------------------------------------------------------- bad input

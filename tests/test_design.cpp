@@ -196,6 +196,21 @@ TEST(Design, InvalidChoicesAreRefusedByName) {
   Design o = Design::digital();
   o.outer_rate_hz = std::numeric_limits<double>::infinity();
   refused(o, "design.outer_rate_hz");
+  // A build that left a design out refuses a design that asks for it.
+  try {
+    (void)Cfg::design_with<false, true>(Design::flight(SensorNoise<double>::typical()));
+    ADD_FAILURE() << "noise accepted without the noise design";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("design.noise"), std::string::npos) << e.what();
+  }
+  try {
+    (void)Cfg::design_with<true, false>(Design::agile());
+    ADD_FAILURE() << "envelope accepted without the envelope design";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("design.envelope"), std::string::npos) << e.what();
+  }
+  expect_same_commands(Cfg::design_with<false, true>(Design::flight()), Cfg::design(Design::flight()),
+                       "design_with<false, true>");
   Design bad_noise = Design::flight(SensorNoise<double>::typical());
   bad_noise.noise.velocity_m_s = -1.0;
   refused(bad_noise, "noise.velocity_m_s");

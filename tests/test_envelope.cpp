@@ -175,6 +175,19 @@ TEST(AgileDesign, RotorLagCapsTheSlope) {
   apply_agile_design(c);
   EXPECT_NEAR(c.smc.lambda_theta, 0.2 / 0.03, 1e-12);
   EXPECT_EQ(ControllerConfig<double>::agile().smc.lambda_phi, ideal.lambda_att);
+  // (E6''): every axis' band slope at most 1.2 / tau_r, over digital()'s (no bound, 0) and
+  // over the noise design's (above it for typical noise: 54-73 1/s), a lower one kept.
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(ControllerConfig<double>::agile(af).smc_options.band_slope_max_1_s(i), 40.0, 1e-9);
+  }
+  ControllerConfig<double> n = ControllerConfig<double>::digital(SensorNoise<double>::typical());
+  ASSERT_GT(n.smc_options.band_slope_max_1_s(3), 40.0);
+  apply_agile_design(n, 0.03);
+  EXPECT_NEAR(n.smc_options.band_slope_max_1_s(3), 40.0, 1e-9);
+  ControllerConfig<double> m = ControllerConfig<double>::digital(SensorNoise<double>::typical());
+  apply_agile_design(m, 0.1);  // cap 12 1/s
+  EXPECT_NEAR(m.smc_options.band_slope_max_1_s(0), 12.0, 1e-9);
+  EXPECT_EQ(ControllerConfig<double>::agile().smc_options.band_slope_max_1_s(3), 0.0);
 }
 
 // agile() sets what it says, and digital() is untouched by it.

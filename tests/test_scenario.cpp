@@ -377,6 +377,25 @@ TEST(Scenario, FlightPresetIsControllerConfigFlight) {
                    R"({"trajectory": {"type": "paper", "case": "helix"},
                        "controller": {"preset": "agile", "noise": {"position_m": 0.01}}})")),
                ScenarioError);
+  // The design's rotor time constant ((E6')), the lead and the reference rates by name.
+  const Scenario slow = parse_scenario(json::parse(
+      R"({"trajectory": {"type": "paper", "case": "helix"},
+          "controller": {"preset": "flight", "rotor_time_constant_s": 0.03}})"));
+  EXPECT_NEAR(slow.cfg.smc.lambda_phi, 0.2 / 0.03, 1e-12);
+  EXPECT_NEAR(slow.cfg.feedforward_lead_s, 2.4 * 0.03 / 0.2, 1e-12);
+  const Scenario set = parse_scenario(json::parse(
+      R"({"trajectory": {"type": "paper", "case": "helix"},
+          "controller": {"preset": "digital", "feedforward_lead_s": 0.1,
+                         "reference_rates": "from_yaw"}})"));
+  EXPECT_EQ(set.cfg.feedforward_lead_s, 0.1);
+  EXPECT_EQ(set.cfg.reference_rates, ReferenceRates::kFromYaw);
+  EXPECT_EQ(plain.cfg.reference_rates, ReferenceRates::kFromYaw);
+  const ScenarioError e = error_of(
+      R"({"trajectory": {"type": "paper", "case": "helix"},
+          "controller": {"preset": "flight", "rotor_time_constant_s": -1}})");
+  EXPECT_NE(std::string(e.what()).find("scenario.controller.rotor_time_constant_s"),
+            std::string::npos)
+      << e.what();
 }
 
 TEST(Scenario, VehicleAndDisturbanceFields) {

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 
 #include "smcmpc/airframe.hpp"
 #include "smcmpc/attitude_reference.hpp"
@@ -126,8 +127,25 @@ struct ControllerConfig {
   /// (which sets the roll and pitch slopes of (E6) and the weights of (E8)), the outer loop's
   /// speed-up, the offset-free estimate and the input reference. Throws ConfigError naming
   /// `design.<field>` for an invalid choice.
-  static ControllerConfig design(const ControllerDesign<Scalar>& d) {
-    throw_if_invalid(d.check());
+  static ControllerConfig design(const ControllerDesign<Scalar>& d) { return design_with<>(d); }
+
+  /// design() compiled with only the designs a build asks for: kNoise false leaves out the
+  /// noise design (noise_design.hpp, about 20 KB of Cortex-M7 flash), kEnvelope false the
+  /// envelope design. The presets that need neither use it, so a build that never designs for
+  /// noise does not link it. A design asking for what was left out is refused by name
+  /// (`design.noise`, `design.envelope`).
+  template <bool kNoise = true, bool kEnvelope = true>
+  static ControllerConfig design_with(const ControllerDesign<Scalar>& d) {
+    ConfigIssues issues = d.check();
+    if (!kNoise && !d.noise.is_zero()) {
+      issues.push_back({"design.noise", value_of(d.noise.position_m),
+                        "this build left the noise design out (design_with<false, ...>)"});
+    }
+    if (!kEnvelope && d.envelope) {
+      issues.push_back({"design.envelope", 1.0,
+                        "this build left the envelope design out (design_with<..., false>)"});
+    }
+    throw_if_invalid(std::move(issues));
     ControllerConfig c;
     if (d.law == SmcLaw::kPaper) {
       c.smc_options = SmcOptions<Scalar>::paper();
@@ -148,11 +166,15 @@ struct ControllerConfig {
       c.outer_rate_hz = d.outer_rate_hz;
       c.mpc.dt_s = Scalar(1) / d.outer_rate_hz;  // the MPC's model step is its sample time
     }
-    if (!d.noise.is_zero()) apply_noise_design(c, d.noise);
-    if (d.envelope) {
-      apply_agile_design(c, d.rotor_time_constant_s ? *d.rotor_time_constant_s
-                            : d.airframe            ? Scalar(d.airframe->rotor_time_constant_s)
-                                                    : Scalar(0));
+    if constexpr (kNoise) {
+      if (!d.noise.is_zero()) apply_noise_design(c, d.noise);
+    }
+    if constexpr (kEnvelope) {
+      if (d.envelope) {
+        apply_agile_design(c, d.rotor_time_constant_s ? *d.rotor_time_constant_s
+                              : d.airframe            ? Scalar(d.airframe->rotor_time_constant_s)
+                                                      : Scalar(0));
+      }
     }
     if (value_of(d.outer_speedup) != 1.0) {
       // (E8): q_v = 2 q_p / omega^2, r = q_p g^2 / omega^4; omega -> k omega.
@@ -177,7 +199,9 @@ struct ControllerConfig {
 
   /// The paper: continuous-style SMC (Eq. (35) with mu = 10, no sampled-data sizing), the
   /// psi ~ 0 sign rule of Eqs. (63)-(64), zero roll/pitch reference rates.
-  static ControllerConfig paper() { return design(ControllerDesign<Scalar>::paper()); }
+  static ControllerConfig paper() {
+    return design_with<false, false>(ControllerDesign<Scalar>::paper());
+  }
 
   /// A digital controller at inner_rate_hz: the SMC's stable sampled-data setting at
   /// T = 1 / inner_rate_hz (ERRATA E9), the exact attitude inversion (ERRATA E10), and the
@@ -185,14 +209,16 @@ struct ControllerConfig {
   /// gives up yaw first and never roll/pitch for yaw (the paper's per-rotor clipping of
   /// Eq. (37), which paper() keeps, can spend an X frame's rotors on a yaw step and lose it;
   /// docs/results.md shows what this costs and gains on the paper's cases).
-  static ControllerConfig digital() { return design(ControllerDesign<Scalar>::digital()); }
+  static ControllerConfig digital() {
+    return design_with<false, false>(ControllerDesign<Scalar>::digital());
+  }
 
   /// digital() for an airframe (airframe.hpp): the laws' model quad = airframe.model(), the
   /// mixer on the airframe's own geometry, coefficients and limits (RotorLayout::kAirframe).
   static ControllerConfig digital(const Airframe<Scalar>& airframe) {
     ControllerDesign<Scalar> d = ControllerDesign<Scalar>::digital();
     d.airframe = airframe;
-    return design(d);
+    return design_with<false, false>(d);
   }
 
   /// digital(airframe) with the noise-aware design for that airframe (noise_design.hpp).
@@ -200,7 +226,7 @@ struct ControllerConfig {
                                   const SensorNoise<Scalar>& noise) {
     ControllerDesign<Scalar> d = ControllerDesign<Scalar>::digital(noise);
     d.airframe = airframe;
-    return design(d);
+    return design_with<true, false>(d);
   }
 
   /// agile() for an airframe: every derived setting follows its thrust limit and its torque
@@ -208,22 +234,32 @@ struct ControllerConfig {
   static ControllerConfig agile(const Airframe<Scalar>& airframe) {
     ControllerDesign<Scalar> d = ControllerDesign<Scalar>::agile();
     d.airframe = airframe;
-    return design(d);
+    return design_with<false, true>(d);
   }
 
   /// The preset to fly on a real vehicle (design.hpp, docs/presets.md): agile()'s envelope
   /// with a 1.5x faster outer loop, the path's acceleration as the input reference, the
   /// offset-free estimate, and the noise design for the sensor noise you state (none for
   /// zero noise).
-  static ControllerConfig flight(const SensorNoise<Scalar>& noise = SensorNoise<Scalar>{}) {
+  static ControllerConfig flight(const SensorNoise<Scalar>& noise) {
     return design(ControllerDesign<Scalar>::flight(noise));
+  }
+  /// flight() for ideal sensors (no noise design linked).
+  static ControllerConfig flight() {
+    return design_with<false, true>(ControllerDesign<Scalar>::flight());
   }
   /// flight() for an airframe.
   static ControllerConfig flight(const Airframe<Scalar>& airframe,
-                                 const SensorNoise<Scalar>& noise = SensorNoise<Scalar>{}) {
+                                 const SensorNoise<Scalar>& noise) {
     ControllerDesign<Scalar> d = ControllerDesign<Scalar>::flight(noise);
     d.airframe = airframe;
     return design(d);
+  }
+  /// flight(airframe) for ideal sensors (no noise design linked).
+  static ControllerConfig flight(const Airframe<Scalar>& airframe) {
+    ControllerDesign<Scalar> d = ControllerDesign<Scalar>::flight();
+    d.airframe = airframe;
+    return design_with<false, true>(d);
   }
 
   /// Describes the vehicle by an Airframe: quad = airframe.model() (the laws' diagonal model),
@@ -244,18 +280,20 @@ struct ControllerConfig {
   /// digital() with its boundary layers and measurement filter sized for sensor noise of this
   /// size (noise_design.hpp; the rule is derived in docs/smc.md). digital() itself is unchanged.
   static ControllerConfig digital(const SensorNoise<Scalar>& noise) {
-    return design(ControllerDesign<Scalar>::digital(noise));
+    return design_with<true, false>(ControllerDesign<Scalar>::digital(noise));
   }
 
   /// digital() with envelope-aware MPC bounds from the airframe, the scheduled thrust model,
   /// the desaturating mixer and MPC and attitude settings derived from c.quad (envelope.hpp,
   /// docs/envelope.md). Set quad first when starting from another airframe: agile_for(quad).
-  static ControllerConfig agile() { return design(ControllerDesign<Scalar>::agile()); }
+  static ControllerConfig agile() {
+    return design_with<false, true>(ControllerDesign<Scalar>::agile());
+  }
   /// agile() for another airframe: every derived setting follows `quad`.
   static ControllerConfig agile_for(const QuadParams<Scalar>& quad) {
     ControllerDesign<Scalar> d = ControllerDesign<Scalar>::agile();
     d.quad = quad;
-    return design(d);
+    return design_with<false, true>(d);
   }
 
   /// Sets the inner (step()) rate [Hz]. A sampled SMC (smc_options.period_s > 0) follows: its

@@ -96,6 +96,8 @@ struct AgileDesign {
 
   /// The rotor lag the roll and pitch slope allows for (E6'): lambda tau_r <= this.
   static constexpr double kLagSlope = 0.2;
+  /// ... and every SMC axis' band slope (E6''): sigma tau_r <= this (apply_agile_design).
+  static constexpr double kLagBand = 1.2;
 
   /// For the + frame of q (the paper's design): the torque arm of (E6)-(E7) is l_m.
   static AgileDesign from(const QuadParams<Scalar>& q) { return from(q, q.l_m, q.l_m); }
@@ -188,6 +190,16 @@ void apply_agile_design(ControllerConfig<Scalar>& c, const Scalar& rotor_time_co
                                   c.quad.omega_sq_max() / c.quad.hover_thrust_N();
   c.smc.lambda_phi = d.lambda_att;
   c.smc.lambda_theta = d.lambda_att;
+  if (value_of(rotor_time_constant_s) > 0.0) {
+    // (E6''): through lagging rotors a band slope beyond this rings on a vehicle lighter or
+    // less inert than the model (the study's: the noise design's 54-73 1/s rang at 28-29 ms on
+    // a vehicle 20-30 % lighter, 40 held; docs/envelope.md).
+    const Scalar cap = Scalar(AgileDesign<Scalar>::kLagBand) / rotor_time_constant_s;
+    for (int i = 0; i < 4; ++i) {
+      Scalar& s = c.smc_options.band_slope_max_1_s(i);
+      if (!(value_of(s) > 0.0) || value_of(s) > value_of(cap)) s = cap;
+    }
+  }
   c.mpc.Q = Mat4<Scalar>::Zero();
   c.mpc.Q(0, 0) = c.mpc.Q(2, 2) = d.q_position;
   c.mpc.Q(1, 1) = c.mpc.Q(3, 3) = d.q_velocity;
