@@ -35,8 +35,8 @@ ControllerConfig<double> bad_config() {
 // The controller flies the paper's helix for 2 s on the plant of Eqs. (6)-(16) (RK4 here, 1 kHz
 // zero-order hold), from rest while the helix starts at 0.42 m/s: the error stays within 0.2 m
 // and is below 0.1 m at the end (a controller that did not run would be metres off).
-TEST(NoExceptions, ControllerBuildsAndFlies) {
-  Ctl controller(ControllerConfig<double>::digital());
+void builds_and_flies(const ControllerConfig<double>& cfg, const char* name) {
+  Ctl controller(cfg);
   const HelixTrajectory<double> helix;
   const QuadDynamics<double> plant(QuadParams<double>::paper());
   const DisturbanceAccel<double> d = DisturbanceAccel<double>::Zero();
@@ -60,10 +60,21 @@ TEST(NoExceptions, ControllerBuildsAndFlies) {
     err = (x.head<3>() - p.pos_m).norm();
     max_err = std::max(max_err, err);
   }
-  std::printf("[no exceptions] helix, 2 s: max error %.3f m, final %.3f m\n", max_err, err);
-  EXPECT_LT(max_err, 0.2);  // [m]
-  EXPECT_LT(err, 0.1);
+  std::printf("[no exceptions] %s, helix, 2 s: max error %.3f m, final %.3f m\n", name, max_err,
+              err);
+  EXPECT_LT(max_err, 0.2) << name;  // [m]
+  EXPECT_LT(err, 0.1) << name;
   EXPECT_EQ(controller.tick(), 2000);
+}
+
+TEST(NoExceptions, ControllerBuildsAndFlies) {
+  builds_and_flies(ControllerConfig<double>::digital(), "digital()");
+}
+
+// The preset to fly, with its noise and envelope designs, builds the same way.
+TEST(NoExceptions, FlightPresetBuildsAndFlies) {
+  builds_and_flies(ControllerConfig<double>::flight(SensorNoise<double>::typical()),
+                   "flight(typical)");
 }
 
 TEST(NoExceptions, CheckValidatesWithoutThrowing) {
