@@ -64,7 +64,7 @@ enum class SmcLaw : std::uint8_t {
 /// from these (nothing else is read).
 template <typename Scalar>
 struct ControllerDesign {
-  SmcLaw law = SmcLaw::kDigital;
+  SmcLaw law = SmcLaw::kDigital;  ///< the inner loop's law
   /// The vehicle: its full description (mixer on its own geometry and limits, the laws on its
   /// diagonal model, Airframe::model()) ...
   std::optional<Airframe<Scalar>> airframe{};
@@ -100,17 +100,21 @@ struct ControllerDesign {
 
   /// @name The named designs (ControllerConfig's presets)
   /// @{
+  /// ControllerConfig::paper()'s: the paper's law.
   static ControllerDesign paper() {
     ControllerDesign d;
     d.law = SmcLaw::kPaper;
     return d;
   }
+  /// ControllerConfig::digital()'s: the defaults.
   static ControllerDesign digital() { return ControllerDesign{}; }
+  /// ControllerConfig::digital(SensorNoise)'s: the noise design for `n`.
   static ControllerDesign digital(const SensorNoise<Scalar>& n) {
     ControllerDesign d;
     d.noise = n;
     return d;
   }
+  /// ControllerConfig::agile()'s: the envelope design.
   static ControllerDesign agile() {
     ControllerDesign d;
     d.envelope = true;
