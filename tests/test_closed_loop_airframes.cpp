@@ -104,11 +104,10 @@ const char* name_of(Design d) {
 
 void fly_all(const std::string& file, Design design, const std::vector<double>& rms_bounds_m) {
   const Airframe<double> af = sim::read_airframe_file(airframe_path(file));
-  const ControllerConfig<double> cfg = design == Design::kDigital
-                                           ? ControllerConfig<double>::digital(af)
-                                       : design == Design::kAgile
-                                           ? ControllerConfig<double>::agile(af)
-                                           : ControllerConfig<double>::flight(af);
+  const ControllerConfig<double> cfg =
+      design == Design::kDigital ? ControllerConfig<double>::digital(af)
+      : design == Design::kAgile ? ControllerConfig<double>::agile(af)
+                                 : ControllerConfig<double>::flight(af);
   const ControllerConfig<double> agile_cfg = ControllerConfig<double>::agile(af);
   const double g = af.g_m_s2;
   const double cap_m_s2 = g * std::tan(agile_cfg.envelope.max_tilt_rad);
@@ -147,9 +146,8 @@ void fly_all(const std::string& file, Design design, const std::vector<double>& 
     const Outcome o = fly(cfg, af, *cs.traj, cs.duration_s, cs.from_s);
     const std::string what = file + " " + name_of(design) + " " + cs.name;
     if (print) {
-      std::printf("| %s | %s | %s | %.4f | %.4f | %.4f | %.3f |%s\n", file.c_str(),
-                  name_of(design), cs.name, o.rms_m, o.max_m, o.final_m, o.yaw_rad,
-                  o.ok ? "" : " FAILED");
+      std::printf("| %s | %s | %s | %.4f | %.4f | %.4f | %.3f |%s\n", file.c_str(), name_of(design),
+                  cs.name, o.rms_m, o.max_m, o.final_m, o.yaw_rad, o.ok ? "" : " FAILED");
     }
     EXPECT_TRUE(o.ok) << what;
     EXPECT_FALSE(o.lost) << what << ": kLossOfControl";
@@ -197,8 +195,7 @@ TEST(ClosedLoopAirframes, PaperAirframeFlight) {
   fly_all("paper", Design::kFlight, {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 1e-3, 0.01});
 }
 TEST(ClosedLoopAirframes, MicroFlight) {
-  fly_all("micro_30g", Design::kFlight,
-          {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 1e-3, 0.01});
+  fly_all("micro_30g", Design::kFlight, {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 1e-3, 0.01});
 }
 TEST(ClosedLoopAirframes, UnequalXFlight) {
   fly_all("x_1300g_unequal", Design::kFlight,

@@ -149,7 +149,11 @@ Flown fly(const Cfg& cfg, const Trajectory<double>& path, double duration_s, dou
   Recorder rec(from_s);
   const NoDisturbance<double> none;
   const RunResult r = sim::simulate(cfg, v, path, none, s, &rec);
-  return Flown{r.ok,     rec.lost, rec.offset(), rec.rms(), r.stats.rotor_limit_fraction,
+  return Flown{r.ok,
+               rec.lost,
+               rec.offset(),
+               rec.rms(),
+               r.stats.rotor_limit_fraction,
                r.stats.rotor_delta_mean_rad_s};
 }
 
@@ -205,8 +209,8 @@ TEST(ClosedLoopFlight, OwnLoopHoversInWindAndWithAPayload) {
     double mass;
   };
   for (const Case& c : {Case{Vec3<double>(0.15, 0, 0), 1.0}, Case{Vec3<double>(0, 0.3, 0), 1.0},
-                       Case{Vec3<double>(0.3 * kDiag, 0.3 * kDiag, 0), 1.0},
-                       Case{Vec3<double>::Zero(), 0.7}, Case{Vec3<double>::Zero(), 1.3}}) {
+                        Case{Vec3<double>(0.3 * kDiag, 0.3 * kDiag, 0), 1.0},
+                        Case{Vec3<double>::Zero(), 0.7}, Case{Vec3<double>::Zero(), 1.3}}) {
     test::NoisyLoopSettings s;
     s.duration_s = 20.0;
     s.x0(2) = 1.0;
@@ -214,8 +218,7 @@ TEST(ClosedLoopFlight, OwnLoopHoversInWindAndWithAPayload) {
     s.mean_from_s = 15.0;
     const ConstantDisturbance<double> wind(cfg.quad.mass_kg * c.mass * kG * c.wind_g,
                                            Vec3<double>::Zero());
-    const test::NoisyRun r =
-        test::fly_noisy(cfg, hold, wind, State<double>::Zero(), s);
+    const test::NoisyRun r = test::fly_noisy(cfg, hold, wind, State<double>::Zero(), s);
     if (print()) {
       std::printf("| own loop, wind (%.3f, %.3f) g, mass x%.1f | %.4f mm | altitude %.4f mm |\n",
                   c.wind_g(0), c.wind_g(1), c.mass, 1e3 * r.mean_error_m.head<2>().norm(),

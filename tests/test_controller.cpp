@@ -408,8 +408,9 @@ TEST(ControllerWiring, ReferenceRatesFromYawTurnTheHeldTilt) {
     ASSERT_GT(o0.u_xy.norm(), 0.01);
     AttitudeAngles<double> now, next;
     ASSERT_EQ(smcmpc::attitude_reference(o0.u_xy, 0.4, cfg.attitude_mode, now), Status::kOk);
-    ASSERT_EQ(smcmpc::attitude_reference(o0.u_xy, 0.4 + rate * cfg.mpc.dt_s, cfg.attitude_mode, next),
-              Status::kOk);
+    ASSERT_EQ(
+        smcmpc::attitude_reference(o0.u_xy, 0.4 + rate * cfg.mpc.dt_s, cfg.attitude_mode, next),
+        Status::kOk);
     EXPECT_NEAR(o0.phi_r, now.phi_rad, 1e-15);
     EXPECT_NEAR(o0.phi_r_dot, (next.phi_rad - now.phi_rad) / cfg.mpc.dt_s, 1e-12);
     EXPECT_NEAR(o0.theta_r_dot, (next.theta_rad - now.theta_rad) / cfg.mpc.dt_s, 1e-12);

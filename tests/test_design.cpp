@@ -209,8 +209,8 @@ TEST(Design, InvalidChoicesAreRefusedByName) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("design.envelope"), std::string::npos) << e.what();
   }
-  expect_same_commands(Cfg::design_with<false, true>(Design::flight()), Cfg::design(Design::flight()),
-                       "design_with<false, true>");
+  expect_same_commands(Cfg::design_with<false, true>(Design::flight()),
+                       Cfg::design(Design::flight()), "design_with<false, true>");
   Design bad_noise = Design::flight(SensorNoise<double>::typical());
   bad_noise.noise.velocity_m_s = -1.0;
   refused(bad_noise, "noise.velocity_m_s");
@@ -219,8 +219,8 @@ TEST(Design, InvalidChoicesAreRefusedByName) {
 // flight() builds on the paper's + frame, a symmetric X and a micro quadcopter, and for float.
 TEST(Design, FlightBuildsForEachAirframeAndScalar) {
   // A 30 g X frame of the Crazyflie class (thrust/weight about 2).
-  const Airframe<double> micro = Airframe<double>::symmetric_x(
-      0.030, 1.4e-5, 1.4e-5, 2.2e-5, 0.046, 2.9e-8, 7.2e-11, 1e-9, 2500.0);
+  const Airframe<double> micro = Airframe<double>::symmetric_x(0.030, 1.4e-5, 1.4e-5, 2.2e-5, 0.046,
+                                                               2.9e-8, 7.2e-11, 1e-9, 2500.0);
   for (const Airframe<double>& a : {Airframe<double>::paper(), x_frame(), micro}) {
     Controller<double> c(Cfg::flight(a, SensorNoise<double>::typical()));
     EXPECT_TRUE(c.config().offset_free.enabled);

@@ -317,8 +317,8 @@ struct ControllerConfig {
     detail::check_positive(out, prefix + ".inner_rate_hz", inner_rate_hz);
     detail::check_nonnegative(out, prefix + ".feedforward_lead_s", feedforward_lead_s);
     if (value_of(feedforward_lead_s) > 1.0) {
-      out.push_back({prefix + ".feedforward_lead_s", value_of(feedforward_lead_s),
-                     "must be at most 1 s"});
+      out.push_back(
+          {prefix + ".feedforward_lead_s", value_of(feedforward_lead_s), "must be at most 1 s"});
     }
     detail::check_positive(out, prefix + ".outer_rate_hz", outer_rate_hz);
     if (attitude_mode != AttitudeMode::kExact && attitude_mode != AttitudeMode::kPaperSignRule) {

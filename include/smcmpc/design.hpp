@@ -3,15 +3,13 @@
 /// ControllerConfig (controller_config.hpp) is one set of these choices, built by
 /// ControllerConfig::design():
 ///
-/// | preset                      | law     | envelope | noise  | offset-free | feedforward | outer x |
-/// |-----------------------------|---------|----------|--------|-------------|-------------|---------|
-/// | paper()                     | paper   | off      | none   | off         | off         | 1       |
-/// | digital()                   | digital | off      | none   | off         | off         | 1       |
-/// | digital(SensorNoise)        | digital | off      | stated | off         | off         | 1       |
-/// | agile()                     | digital | on       | none   | off         | off         | 1       |
-/// | flight(), flight(noise)     | digital | on       | stated | on          | on, led     | 1       |
-///
-/// (flight() also takes the roll and pitch reference rates from the path's yaw.)
+///  - paper():                 the paper's law; nothing else.
+///  - digital():               the digital law (ERRATA E9, E10, the desaturating mixer).
+///  - digital(SensorNoise):    digital() and the noise design for the stated noise.
+///  - agile():                 digital() and the envelope design.
+///  - flight(), flight(noise): agile() with the noise design, the offset-free estimate, the
+///                             input reference led 2.4 / lambda, and roll/pitch reference
+///                             rates from the path's yaw.
 ///
 /// flight() is the one to fly (docs/presets.md says why and what it was measured against).
 /// This file holds the choices only; controller_config.hpp includes it.
@@ -33,7 +31,7 @@ namespace smcmpc {
 
 /// Where the roll and pitch reference rates come from.
 enum class ReferenceRates : std::uint8_t {
-  kZero = 0,     ///< zero rates and accelerations (the paper, end of Sec. III-B)
+  kZero = 0,      ///< zero rates and accelerations (the paper, end of Sec. III-B)
   kFromPlan = 1,  ///< rate from the MPC's plan: (angle(u(k+1)) - angle(u(k))) / dt, with the
                   ///< angle ramped at that rate between outer steps; accelerations zero
   /// rate from the path's yaw: (angle(u(k), psi + psi_r_dot dt) - angle(u(k), psi)) / dt, the

@@ -1,7 +1,8 @@
 // The size program of the Cortex-M7 build: constructs one Controller<float, 10> from
 // embedded::preset<float>() (preset.hpp: flight() by default) in static storage (so it counts
-// in .bss) and steps it for 1 s at 1 kHz on a hovering state with the paper's helix as the path. run.sh holds its flash
-// (text + data) and RAM (data + bss) to the limits and runs it under QEMU.
+// in .bss) and steps it for 1 s at 1 kHz on a hovering state with the paper's helix as the
+// path. run.sh holds its flash (text + data) and RAM (data + bss) to the limits and
+// runs it under QEMU.
 #include <new>
 
 #include "bsp.hpp"

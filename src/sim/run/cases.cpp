@@ -109,9 +109,9 @@ ControllerDesign<double> design_of(Preset p) {
 }
 
 FlightSetup make_setup(Preset p, const ControllerDesign<double>& d) {
-  FlightSetup s{ControllerConfigD::design(d),
-                p == Preset::kPaper || p == Preset::kPlainSampled ? InnerMode::kContinuous
-                                                                  : InnerMode::kSampled};
+  FlightSetup s{ControllerConfigD::design(d), p == Preset::kPaper || p == Preset::kPlainSampled
+                                                  ? InnerMode::kContinuous
+                                                  : InnerMode::kSampled};
   if (p == Preset::kPlainSampled) set_inner_mode(s, InnerMode::kSampled);
   return s;
 }

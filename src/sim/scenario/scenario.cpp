@@ -105,7 +105,9 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
       design_noise = n;
     });
     if (design_noise && preset != Preset::kDigital && preset != Preset::kFlight) {
-      fail(co->at("noise"), "only with preset digital (digital(noise)) or flight (flight(noise)), not " + preset_name);
+      fail(co->at("noise"),
+           "only with preset digital (digital(noise)) or flight (flight(noise)), not " +
+               preset_name);
     }
   }
   // The preset's design (design.hpp) at the scenario's airframe, rates and noise, built as
@@ -161,11 +163,10 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
     co->choice<AttitudeMode>(
         "attitude_mode", cfg.attitude_mode,
         {{"exact", AttitudeMode::kExact}, {"paper_sign_rule", AttitudeMode::kPaperSignRule}});
-    co->choice<ReferenceRates>(
-        "reference_rates", cfg.reference_rates,
-        {{"zero", ReferenceRates::kZero},
-         {"from_plan", ReferenceRates::kFromPlan},
-         {"from_yaw", ReferenceRates::kFromYaw}});
+    co->choice<ReferenceRates>("reference_rates", cfg.reference_rates,
+                               {{"zero", ReferenceRates::kZero},
+                                {"from_plan", ReferenceRates::kFromPlan},
+                                {"from_yaw", ReferenceRates::kFromYaw}});
     co->boolean("allow_mpc_dt_mismatch", cfg.allow_mpc_dt_mismatch);
     co->boolean("acceleration_feedforward", cfg.acceleration_feedforward);
     co->number("feedforward_lead_s", cfg.feedforward_lead_s);
