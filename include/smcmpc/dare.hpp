@@ -22,6 +22,7 @@
 
 #include "smcmpc/config_error.hpp"
 #include "smcmpc/detail/ldl.hpp"
+#include "smcmpc/detail/small_ops.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/types.hpp"
 
@@ -95,8 +96,8 @@ bool lu_solve_in_place(Eigen::Matrix<S, n, n>& W, Eigen::Matrix<S, n, k>& Y) noe
     }
     if (!(best > S(0)) || !is_finite(best)) return false;
     if (p != c) {
-      W.row(p).swap(W.row(c));
-      Y.row(p).swap(Y.row(c));
+      swap_rows(W, p, c);
+      swap_rows(Y, p, c);
     }
     const S inv = S(1) / W(c, c);
     for (int r = c + 1; r < n; ++r) {
@@ -124,9 +125,9 @@ bool spd_solve(Eigen::Matrix<S, n, n> M, const Eigen::Matrix<S, n, k>& Y, Eigen:
   Eigen::Matrix<S, n, 1> dinv, col;
   if (!ldlt_lower<S, n>(M, dinv, n, tiny)) return false;
   for (int j = 0; j < k; ++j) {
-    col = Y.col(j);
+    for (int i = 0; i < n; ++i) col(i) = Y(i, j);
     ldlt_solve<S, n>(M, dinv, n, col);
-    X.col(j) = col;
+    for (int i = 0; i < n; ++i) X(i, j) = col(i);
   }
   return true;
 }
@@ -152,8 +153,8 @@ int psd_rank(Eigen::Matrix<double, n, n> M, double tol, bool& psd) noexcept {
       return c;
     }
     if (p != c) {  // symmetric permutation
-      M.row(p).swap(M.row(c));
-      M.col(p).swap(M.col(c));
+      swap_rows(M, p, c);
+      for (int i = 0; i < n; ++i) std::swap(M(i, p), M(i, c));
     }
     const double inv = 1.0 / M(c, c);
     for (int j = c + 1; j < n; ++j) {
@@ -173,15 +174,55 @@ enum class Verdict : std::int8_t { kNo, kYes, kUndecided };
 /// polynomially) or the norm passes 1e100 or overflows; kUndecided at the cap.
 template <int nx>
 Verdict schur_verdict(Eigen::Matrix<double, nx, nx> M, int max_squarings) noexcept {
-  for (int k = 0;; ++k) {                                        // M = M0^(2^k)
-    const double nrm = M.cwiseAbs().rowwise().sum().maxCoeff();  // infinity norm
+  Eigen::Matrix<double, nx, nx> M2;
+  for (int k = 0;; ++k) {  // M = M0^(2^k)
+    const double nrm = inf_norm(M);
     if (!std::isfinite(nrm) || nrm > 1e100) return Verdict::kNo;
     if (nrm < 0.5) return Verdict::kYes;
-    if (std::abs(M.trace()) >= double(nx)) return Verdict::kNo;
+    double trace = 0.0;
+    for (int i = 0; i < nx; ++i) trace += M(i, i);
+    if (std::abs(trace) >= double(nx)) return Verdict::kNo;
     if (k >= max_squarings) return Verdict::kUndecided;
-    const Eigen::Matrix<double, nx, nx> M2 = M * M;
+    mul(M, M, M2);
     M = M2;
   }
+}
+
+/// One doubling step of the SDA on (A_k, G_k, H_k), in place (Chu, Fan, Lin 2005):
+///   W = I + G_k H_k,  [Y_A, Y_G] = W^-1 [A_k, G_k],
+///   H_{k+1} = H_k + dH with dH = A_k' H_k Y_A,  G_{k+1} = G_k + A_k Y_G A_k',  A_{k+1} = A_k Y_A.
+/// dH is returned (for the convergence test). False when W is singular or overflowed; with
+/// `symmetric`, G_{k+1} and dH are symmetrised (rounding) before use.
+template <typename S, int nx>
+bool doubling_step(Eigen::Matrix<S, nx, nx>& Ak, Eigen::Matrix<S, nx, nx>& Gk,
+                   Eigen::Matrix<S, nx, nx>& Hk, Eigen::Matrix<S, nx, nx>& dH,
+                   bool symmetric) noexcept {
+  Eigen::Matrix<S, nx, nx> W, T;
+  Eigen::Matrix<S, nx, 2 * nx> Y;
+  mul(Gk, Hk, W);
+  for (int i = 0; i < nx; ++i) W(i, i) += S(1);
+  for (int j = 0; j < nx; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      Y(i, j) = Ak(i, j);
+      Y(i, nx + j) = Gk(i, j);
+    }
+  }
+  // [W^-1 A_k, W^-1 G_k]; W = I + G_k H_k is nonsingular (G_k, H_k >= 0) unless it overflowed
+  if (!lu_solve_in_place<S, nx, 2 * nx>(W, Y)) return false;
+  const S* YA = Y.data();            // W^-1 A_k: the left nx columns (column-major)
+  const S* YG = Y.data() + nx * nx;  // W^-1 G_k: the right nx columns
+  mul_raw<false, false, false, S, nx, nx, nx>(Hk.data(), YA, T.data());  // H_k Y_A
+  mul_tn(Ak, T, dH);                                                     // A_k' H_k Y_A
+  mul_raw<false, false, false, S, nx, nx, nx>(Ak.data(), YG, T.data());  // A_k Y_G
+  mul_nt_add(T, Ak, Gk);                                                 // G_k += A_k Y_G A_k'
+  mul_raw<false, false, false, S, nx, nx, nx>(Ak.data(), YA, T.data());  // A_k Y_A
+  Ak = T;
+  if (symmetric) {
+    symmetrize(Gk);
+    symmetrize(dH);
+  }
+  Hk += dH;
+  return true;
 }
 
 /// Rank test by doubling (in double): kYes when X = A'X(I + G X)^-1 A + H, with G, H >= 0 and
@@ -195,32 +236,20 @@ Verdict doubling_stabilising(const Eigen::Matrix<double, nx, nx>& A,
                              const Eigen::Matrix<double, nx, nx>& G, int max_iter,
                              int max_squarings, int& count) noexcept {
   using M = Eigen::Matrix<double, nx, nx>;
-  const M I = M::Identity();
-  M Ak = A, Gk = G, Hk = I, W, T, dH;
-  Eigen::Matrix<double, nx, 2 * nx> Y;
+  M Ak = A, Gk = G, Hk = M::Identity(), dH;
   bool converged = false;
   for (int k = 0; k < max_iter && !converged; ++k) {
     ++count;
-    W.noalias() = Gk * Hk;
-    W += I;
-    Y.template leftCols<nx>() = Ak;
-    Y.template rightCols<nx>() = Gk;
-    if (!lu_solve_in_place<double, nx, 2 * nx>(W, Y)) return Verdict::kNo;
-    T.noalias() = Hk * Y.template leftCols<nx>();
-    dH.noalias() = Ak.transpose() * T;
-    T.noalias() = Ak * Y.template rightCols<nx>();
-    Gk.noalias() += T * Ak.transpose();
-    T.noalias() = Ak * Y.template leftCols<nx>();
-    Ak = T;
-    Hk += dH;
-    if (!Hk.allFinite() || !Gk.allFinite() || !Ak.allFinite()) return Verdict::kNo;
-    const double dn = dH.norm(), hn = Hk.norm();
+    if (!doubling_step<double, nx>(Ak, Gk, Hk, dH, false)) return Verdict::kNo;
+    if (!finite_entries(Hk) || !finite_entries(Gk) || !finite_entries(Ak)) return Verdict::kNo;
+    const double dn = frobenius(dH), hn = frobenius(Hk);
     if (!std::isfinite(hn)) return Verdict::kNo;  // diverging (the norm overflows first)
     converged = dn <= 1e-13 * hn;
   }
   if (!converged) return Verdict::kUndecided;
-  W.noalias() = G * Hk;
-  W += I;
+  M W;
+  mul(G, Hk, W);
+  for (int i = 0; i < nx; ++i) W(i, i) += 1.0;
   M Acl = A;
   if (!lu_solve_in_place<double, nx, nx>(W, Acl)) return Verdict::kNo;
   return schur_verdict<nx>(Acl, max_squarings);
@@ -229,23 +258,34 @@ Verdict doubling_stabilising(const Eigen::Matrix<double, nx, nx>& A,
 template <int nx, int nu>
 Verdict stabilisable(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nu>& B,
                      const DareSettings& settings, int& count) noexcept {
-  const double s = std::max(1.0, B.cwiseAbs().maxCoeff());
-  const Eigen::Matrix<double, nx, nx> G = (B / s) * (B / s).transpose();
+  const double s = std::max(1.0, max_abs(B));
+  Eigen::Matrix<double, nx, nu> Bs;
+  for (int i = 0; i < nx * nu; ++i) Bs.data()[i] = B.data()[i] / s;
+  Eigen::Matrix<double, nx, nx> G;
+  mul_nt(Bs, Bs, G);
   return doubling_stabilising<nx>(A, G, settings.classify_max_iter, settings.max_squarings, count);
 }
 
 template <int nx>
 Verdict detectable(const Eigen::Matrix<double, nx, nx>& A, const Eigen::Matrix<double, nx, nx>& Q,
                    const DareSettings& settings, int& count) noexcept {
-  const double s = std::max(1.0, Q.cwiseAbs().maxCoeff());
-  return doubling_stabilising<nx>(A.transpose(), Q / s, settings.classify_max_iter,
-                                  settings.max_squarings, count);
+  const double s = std::max(1.0, max_abs(Q));
+  Eigen::Matrix<double, nx, nx> At, Qs;
+  for (int j = 0; j < nx; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      At(i, j) = A(j, i);
+      Qs(i, j) = Q(i, j) / s;
+    }
+  }
+  return doubling_stabilising<nx>(At, Qs, settings.classify_max_iter, settings.max_squarings,
+                                  count);
 }
 
 }  // namespace detail
 
 /// Solves Eq. (60) (ERRATA E2) for fixed sizes. No allocation, bounded work, never throws. Q must
-/// be symmetric >= 0, R symmetric > 0 (checked in double).
+/// be symmetric >= 0, R symmetric > 0 (checked in double). Every product and norm is a loop of
+/// detail/small_ops.hpp (compile cost, docs/build_cost.md).
 namespace detail {
 
 template <typename S, int nx, int nu>
@@ -263,25 +303,17 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
   res.classify_iterations = 0;
   res.relative_residual = S(std::numeric_limits<double>::infinity());
 
-  auto val = [](const auto& M) {
-    using M_t = std::decay_t<decltype(M)>;
-    Eigen::Matrix<double, M_t::RowsAtCompileTime, M_t::ColsAtCompileTime> out;
-    for (int j = 0; j < M.cols(); ++j)
-      for (int i = 0; i < M.rows(); ++i) out(i, j) = value_of(M(i, j));
-    return out;
-  };
-  if (!all_finite(A) || !all_finite(B) || !all_finite(Q) || !all_finite(R)) {
+  if (!finite_entries(A) || !finite_entries(B) || !finite_entries(Q) || !finite_entries(R)) {
     res.status = Status::kNonFiniteInput;
     return res;
   }
-  const MatXd Ad = val(A), Qd = val(Q);
-  const Eigen::Matrix<double, nx, nu> Bd = val(B);
-  const Eigen::Matrix<double, nu, nu> Rd = val(R);
+  const MatXd Ad = values(A), Qd = values(Q);
+  const Eigen::Matrix<double, nx, nu> Bd = values(B);
+  const Eigen::Matrix<double, nu, nu> Rd = values(R);
   // Q >= 0, R > 0, both symmetric (relative tolerance), in double.
-  const double qs = std::max(Qd.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
-  const double rs = std::max(Rd.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
-  if ((Qd - Qd.transpose()).cwiseAbs().maxCoeff() > 1e-12 * qs ||
-      (Rd - Rd.transpose()).cwiseAbs().maxCoeff() > 1e-12 * rs) {
+  const double qs = std::max(max_abs(Qd), std::numeric_limits<double>::min());
+  const double rs = std::max(max_abs(Rd), std::numeric_limits<double>::min());
+  if (max_asymmetry(Qd) > 1e-12 * qs || max_asymmetry(Rd) > 1e-12 * rs) {
     res.status = Status::kInvalidArgument;
     return res;
   }
@@ -298,7 +330,7 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
     return res;
   }
   // Quick exit for B = 0 (zero thrust): stabilisable only when A itself is stable.
-  if (Bd.cwiseAbs().maxCoeff() == 0.0 &&
+  if (max_abs(Bd) == 0.0 &&
       detail::schur_verdict<nx>(Ad, settings.max_squarings) == detail::Verdict::kNo) {
     res.P = Q;
     res.status = Status::kNotStabilizable;
@@ -317,41 +349,24 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
   };
 
   // SDA: A_0 = A, G_0 = B R^-1 B', H_0 = Q; H_k -> P quadratically.
-  Eigen::Matrix<S, nu, nx> RinvBt;
-  if (!detail::spd_solve<S, nu, nx>(R, B.transpose(), RinvBt, S(0))) {
+  Eigen::Matrix<S, nu, nx> Bt, RinvBt;
+  for (int j = 0; j < nu; ++j) {
+    for (int i = 0; i < nx; ++i) Bt(j, i) = B(i, j);
+  }
+  if (!detail::spd_solve<S, nu, nx>(R, Bt, RinvBt, S(0))) {
     res.status = Status::kInvalidArgument;  // R not PD in S (cannot pass the check above)
     return res;
   }
-  MatX Ak = A, Gk = B * RinvBt, Hk = Q;
-  Gk = (S(0.5) * (Gk + Gk.transpose())).eval();
+  MatX Ak = A, Gk, Hk = Q, dH;
+  mul(B, RinvBt, Gk);
+  symmetrize(Gk);
   const double tol = std::max(settings.tol, 8.0 * static_cast<double>(ScalarTraits<S>::epsilon()));
   bool converged = false;
-  Eigen::Matrix<S, nx, 2 * nx> Y;
-  MatX W, T;
   for (int k = 0; k < settings.max_iter; ++k) {
     res.iterations = k + 1;
-    W.noalias() = Gk * Hk;
-    W.diagonal().array() += S(1);
-    Y.template leftCols<nx>() = Ak;
-    Y.template rightCols<nx>() = Gk;
-    // [W^-1 A_k, W^-1 G_k]; W = I + G_k H_k is nonsingular (G_k, H_k >= 0) unless it overflowed
-    if (!detail::lu_solve_in_place<S, nx, 2 * nx>(W, Y)) break;
-    // H_{k+1} = H_k + A_k' H_k W^-1 A_k
-    T.noalias() = Hk * Y.template leftCols<nx>();
-    MatX dH;
-    dH.noalias() = Ak.transpose() * T;
-    // G_{k+1} = G_k + A_k W^-1 G_k A_k'
-    T.noalias() = Ak * Y.template rightCols<nx>();
-    Gk.noalias() += T * Ak.transpose();
-    Gk = (S(0.5) * (Gk + Gk.transpose())).eval();
-    // A_{k+1} = A_k W^-1 A_k
-    T.noalias() = Ak * Y.template leftCols<nx>();
-    Ak = T;
-    dH = (S(0.5) * (dH + dH.transpose())).eval();
-    Hk += dH;
-    if (!all_finite(Hk) || !all_finite(Gk) || !all_finite(Ak)) break;
-    const double dn = value_of(dH.norm()), hn = value_of(Hk.norm());
-    if (dn <= tol * hn) {
+    if (!doubling_step<S, nx>(Ak, Gk, Hk, dH, true)) break;
+    if (!finite_entries(Hk) || !finite_entries(Gk) || !finite_entries(Ak)) break;
+    if (frobenius(dH) <= tol * frobenius(Hk)) {
       converged = true;
       break;
     }
@@ -363,24 +378,30 @@ DareResult<S, nx, nu> solve_dare_unscaled(const Eigen::Matrix<S, nx, nx>& A,
   }
   res.P = Hk;
   // K = (R + B'PB)^-1 B'PA
-  const Eigen::Matrix<S, nx, nu> PB = res.P * B;
-  Eigen::Matrix<S, nu, nu> Rbar = R;
-  Rbar.noalias() += B.transpose() * PB;
-  const Eigen::Matrix<S, nu, nx> BtPA = PB.transpose() * A;
+  Eigen::Matrix<S, nx, nu> PB;
+  mul(res.P, B, PB);
+  Eigen::Matrix<S, nu, nu> BtPB;
+  mul_tn(B, PB, BtPB);
+  const Eigen::Matrix<S, nu, nu> Rbar = R + BtPB;
+  Eigen::Matrix<S, nu, nx> BtPA;
+  mul_tn(PB, A, BtPA);
   if (!detail::spd_solve<S, nu, nx>(Rbar, BtPA, res.K, S(0))) {
     res.K.setZero();
     res.status = Status::kDareNotConverged;  // R + B'PB not PD: P is no solution
     return res;
   }
   // Eq. (60), ERRATA E2: residual A'PA - A'PB K + Q - P
-  MatX Res = Q - res.P;
-  Res.noalias() += A.transpose() * (res.P * A);
-  Res.noalias() -= BtPA.transpose() * res.K;
-  using std::sqrt;
-  const S pn = res.P.norm();
-  res.relative_residual = pn > S(0) ? S(Res.norm() / pn) : S(Res.norm());
+  MatX PA, AtPA, AtPBK;
+  mul(res.P, A, PA);
+  mul_tn(A, PA, AtPA);
+  mul_tn(BtPA, res.K, AtPBK);
+  const MatX Res = Q - res.P + AtPA - AtPBK;
+  const double pn = frobenius(res.P), rn = frobenius(Res);
+  res.relative_residual = S(pn > 0.0 ? rn / pn : rn);
   // Certificate: the closed loop must be Schur stable, else P is not the stabilising solution.
-  const MatXd Acl = val(MatX(A - B * res.K));
+  MatX BK;
+  mul(B, res.K, BK);
+  const MatXd Acl = values(MatX(A - BK));
   if (detail::schur_verdict<nx>(Acl, settings.max_squarings) != detail::Verdict::kYes) {
     res.status = classify();
     return res;
@@ -418,21 +439,21 @@ DareResult<S, nx, nu> solve_dare(const Eigen::Matrix<S, nx, nx>& A,
                                  const Eigen::Matrix<S, nx, nx>& Q,
                                  const Eigen::Matrix<S, nu, nu>& R,
                                  const DareSettings& settings = {}) noexcept {
-  if (!all_finite(Q) || !all_finite(R)) {
+  if (!detail::finite_entries(Q) || !detail::finite_entries(R)) {
     return detail::solve_dare_unscaled<S, nx, nu>(A, B, Q, R, settings);
   }
-  double big = 0.0;
-  for (int j = 0; j < nx; ++j)
-    for (int i = 0; i < nx; ++i) big = std::max(big, std::abs(value_of(Q(i, j))));
-  for (int j = 0; j < nu; ++j)
-    for (int i = 0; i < nu; ++i) big = std::max(big, std::abs(value_of(R(i, j))));
+  const double big = std::max(detail::max_abs(Q), detail::max_abs(R));
   if (!(big > 0.0)) return detail::solve_dare_unscaled<S, nx, nu>(A, B, Q, R, settings);
   const S scale = S(std::ldexp(1.0, std::ilogb(big)));  // exact power of two
-  const Eigen::Matrix<S, nx, nx> Qs = Q / scale;
-  const Eigen::Matrix<S, nu, nu> Rs = R / scale;
+  Eigen::Matrix<S, nx, nx> Qs;
+  Eigen::Matrix<S, nu, nu> Rs;
+  for (int i = 0; i < nx * nx; ++i) Qs.data()[i] = Q.data()[i] / scale;
+  for (int i = 0; i < nu * nu; ++i) Rs.data()[i] = R.data()[i] / scale;
   DareResult<S, nx, nu> res = detail::solve_dare_unscaled<S, nx, nu>(A, B, Qs, Rs, settings);
-  res.P *= scale;
-  if (res.status == Status::kOk && !all_finite(res.P)) res.status = Status::kNonFiniteInput;
+  for (int i = 0; i < nx * nx; ++i) res.P.data()[i] *= scale;
+  if (res.status == Status::kOk && !detail::finite_entries(res.P)) {
+    res.status = Status::kNonFiniteInput;
+  }
   // A residual that overflows (e.g. A with entries near 1e86) certifies nothing: not kOk.
   if (res.status == Status::kOk && !is_finite(res.relative_residual)) {
     res.status = Status::kDareNotConverged;
