@@ -105,7 +105,8 @@ double max_asymmetry(const Mat<S, n, n>& M) noexcept {
   for (int j = 0; j < n; ++j) {
     for (int i = j + 1; i < n; ++i) {
       const double v = std::abs(value_of(M(i, j)) - value_of(M(j, i)));
-      if (!(v <= s)) s = v;  // a NaN difference propagates
+      if (std::isnan(v)) return v;  // a NaN entry makes the asymmetry NaN
+      if (v > s) s = v;
     }
   }
   return s;
@@ -118,7 +119,8 @@ double inf_norm(const Mat<double, r, c>& M) noexcept {
   for (int i = 0; i < r; ++i) {
     double s = 0.0;
     for (int j = 0; j < c; ++j) s += std::abs(M(i, j));
-    if (!(s <= best)) best = s;  // a NaN row propagates
+    if (std::isnan(s)) return s;  // a NaN entry makes the norm NaN
+    if (s > best) best = s;
   }
   return best;
 }
