@@ -49,6 +49,7 @@ class Recorder final : public sim::TickObserver {
     }
     dhat_x.push_back(r.ctrl.disturbance_m_s2(0));
     t.push_back(r.t_s);
+    if (r.ctrl.envelope_limited) limited_t.push_back(r.t_s);
   }
   Vec3<double> offset() const { return n > 0 ? Vec3<double>(mean / double(n)) : mean; }
   double rms() const { return n > 0 ? std::sqrt(sq / double(n)) : 0.0; }
@@ -67,6 +68,7 @@ class Recorder final : public sim::TickObserver {
   double sq = 0.0, min_x = 1e9, last_outside_s = -1.0;
   long n = 0;
   std::vector<double> dhat_x, t;
+  std::vector<double> limited_t;  ///< the ticks on which the MPC's move was on its bound [s]
 
  private:
   double from_, after_;

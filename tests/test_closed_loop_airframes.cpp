@@ -194,8 +194,13 @@ TEST(ClosedLoopAirframes, UnequalXAgile) {
 TEST(ClosedLoopAirframes, PaperAirframeFlight) {
   fly_all("paper", Design::kFlight, {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 1e-3, 0.01});
 }
+// The micro's 80 % eight: 10.3 mm since the offset-free move is the exact thrust direction
+// of the planned acceleration (Controller::move_from_plan), 6.3 mm with the linear map before
+// it (the paper airframe's went 4.6 -> 3.7 mm, the 1.3 kg frame's 21.2 -> 20.8 mm); held at
+// 12 mm.
 TEST(ClosedLoopAirframes, MicroFlight) {
-  fly_all("micro_30g", Design::kFlight, {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 1e-3, 0.01});
+  fly_all("micro_30g", Design::kFlight,
+          {1e-3, 0.3, 0.3, 0.25, 2e-3, 2e-3, 1e-3, 1e-3, 1e-3, 0.012});
 }
 TEST(ClosedLoopAirframes, UnequalXFlight) {
   fly_all("x_1300g_unequal", Design::kFlight,

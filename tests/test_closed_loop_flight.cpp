@@ -212,15 +212,21 @@ TEST(ClosedLoopFlight, ABurstBeyondTheEnvelopeDoesNotWindUp) {
   }
   EXPECT_LE(rec.last_outside_s - 10.0, 5.0);
   EXPECT_LE(-rec.min_x, 0.3);
+  // The move sits on its bound during the burst and is reported so (the loss-of-control
+  // criterion reads it), and leaves it once the burst is over.
+  const auto during = std::count_if(rec.limited_t.begin(), rec.limited_t.end(),
+                                    [](double t) { return t >= 8.5 && t < 10.0; });
+  EXPECT_GT(during, 1000) << "ticks on the bound during the burst's last 1.5 s";
+  EXPECT_TRUE(rec.limited_t.empty() || rec.limited_t.back() < 15.0);
 }
 
 // The 20 s and 10 s eights in 0.15 g and 0.3 g of wind along x, y and the diagonal against the
-// same flight without wind, the flat 4 m x 2 m eight and the issue's (climbing, yaw 1.2 rad).
-// The issue asks for 1.2x; that holds only with the wind along x at 0.15 g (measured
-// 0.98x-1.09x). flight() tracks these laps calm at 0.14-0.20 mm (20 s) and 0.60-0.83 mm
-// (10 s), and the wind adds at most 0.64 mm (20 s) and 4.4 mm (10 s; 0.3 g along y, the
-// eight's double-frequency axis), up to 6.3x in ratio. Held here at what it does: at most
-// 1.2x calm + 1 mm (20 s) and + 5 mm (10 s). Without the reference rates from the yaw
+// same flight without wind, the flat 4 m x 2 m eight and the issue's (climbing, yaw 1.2 rad):
+// at most 1.2x (the issue's bound). Measured 0.95x-1.07x; calm 0.14 / 0.19 mm (20 s) and
+// 0.39 / 0.65 mm (10 s). Before the estimate was filtered in m/s^2 with the ticks' thrust and
+// the move made the exact thrust direction (disturbance_observer.hpp, Controller::
+// move_from_plan), the wind added up to 0.64 mm (20 s) and 4.4 mm (10 s; 0.3 g along y, the
+// eight's double-frequency axis), up to 6.3x. Without the reference rates from the yaw
 // (ReferenceRates::kFromYaw) the issue's eight lost 2-4 mm in wind: the tilt held against it
 // must turn in the body frame as the vehicle yaws (docs/presets.md).
 TEST(ClosedLoopFlight, FigureEightsInWindTrackAsWithout) {
@@ -243,13 +249,8 @@ TEST(ClosedLoopFlight, FigureEightsInWindTrackAsWithout) {
               y.rms / calm_yawing);
         }
         EXPECT_TRUE(f.ok && y.ok);
-        const double extra_m = T > 15.0 ? 0.001 : 0.005;
-        EXPECT_LE(f.rms, 1.2 * calm_flat + extra_m) << T << " s, " << g << " g";
-        EXPECT_LE(y.rms, 1.2 * calm_yawing + extra_m) << T << " s, " << g << " g";
-        if (g < 0.2 && dir(0) == 1.0) {  // along the eight's long axis: the issue's 1.2x
-          EXPECT_LE(f.rms, 1.2 * calm_flat) << T << " s";
-          EXPECT_LE(y.rms, 1.2 * calm_yawing) << T << " s";
-        }
+        EXPECT_LE(f.rms, 1.2 * calm_flat) << T << " s, " << g << " g along " << dir.transpose();
+        EXPECT_LE(y.rms, 1.2 * calm_yawing) << T << " s, " << g << " g along " << dir.transpose();
       }
     }
   }

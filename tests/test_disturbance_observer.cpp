@@ -48,7 +48,8 @@ TYPED_TEST(DisturbanceObserverTest, FollowsAStepAsAFirstOrderFilter) {
   for (int k = 1; k <= 300; ++k) {
     const Vec2<S> u(S(0.1 * std::sin(0.05 * k)), S(-0.05));  // any move: it is known
     v = model_step(v, u, d, accel, dt);
-    ASSERT_EQ(obs.update(S(k * dt), v, u, S(accel), lo, hi, S(dt), false), Status::kOk);
+    const Vec2<S> a_thrust = u * S(accel);  // the thrust's acceleration [m/s^2]
+    ASSERT_EQ(obs.update(S(k * dt), v, a_thrust, S(accel), lo, hi, S(dt), false), Status::kOk);
     const double expect = 1.0 - std::pow(1.0 - alpha, k);
     ASSERT_NEAR(value_of(obs.estimate()(0)), 0.05 * expect, tol) << k;
     ASSERT_NEAR(value_of(obs.estimate()(1)), -0.03 * expect, tol) << k;
@@ -56,6 +57,33 @@ TYPED_TEST(DisturbanceObserverTest, FollowsAStepAsAFirstOrderFilter) {
   }
   // Three seconds: within (1 - a)^300 = 2.3e-3 of the disturbance.
   EXPECT_NEAR(value_of(obs.estimate()(0)), 0.05, 0.05 * 3e-3);
+}
+
+// A constant force while the thrust changes every step (a path's climb and turns under
+// ThrustModel::kScheduled): the estimate is filtered in m/s^2, so it follows the same closed
+// form as at a constant thrust, and in units of u it is that over each step's F_z / m.
+TYPED_TEST(DisturbanceObserverTest, AConstantForceIsConstantWhileTheThrustChanges) {
+  using S = TypeParam;
+  OffsetFreeSettings<S> set;
+  set.enabled = true;
+  set.time_constant_s = S(0.25);
+  DisturbanceObserver<S> obs(set);
+  const double dt = 0.01, alpha = dt / 0.25, wind = 2.5;  // [m/s^2] along x
+  const Vec2<S> lo(S(-0.5), S(-0.5)), hi(S(0.5), S(0.5));
+  Vec2<S> v = Vec2<S>::Zero();
+  ASSERT_EQ(obs.update(S(0), v, Vec2<S>::Zero(), S(9.81), lo, hi, S(dt), false), Status::kOk);
+  const double tol = std::is_same<S, float>::value ? 5e-5 : 1e-11;
+  for (int k = 1; k <= 200; ++k) {
+    const double accel = 9.81 * (1.0 + 0.2 * std::sin(0.3 * k));  // F_z / m of this step
+    const Vec2<S> u(S(0.1 * std::cos(0.07 * k)), S(0.02));
+    const Vec2<S> a_thrust = u * S(accel);
+    v += S(dt) * (a_thrust + Vec2<S>(S(wind), S(0)));
+    ASSERT_EQ(obs.update(S(k * dt), v, a_thrust, S(accel), lo, hi, S(dt), false), Status::kOk);
+    const double expect = wind * (1.0 - std::pow(1.0 - alpha, k));
+    ASSERT_NEAR(value_of(obs.estimate_m_s2()(0)), expect, tol * wind) << k;
+    ASSERT_NEAR(value_of(obs.estimate_m_s2()(1)), 0.0, tol) << k;
+    ASSERT_NEAR(value_of(obs.estimate()(0)), expect / accel, tol) << k;
+  }
 }
 
 // AutoDiff: the derivative of the estimate with respect to the disturbance is that of the
@@ -165,6 +193,9 @@ TEST(DisturbanceObserver, NonFiniteInputKeepsTheEstimate) {
   EXPECT_EQ(obs.update(0.02, Vec2<double>::Zero(), Vec2<double>::Zero(), 9.81, lo,
                        Vec2<double>(nan, 0.2), 0.01, false),
             Status::kNonFiniteInput);
+  EXPECT_EQ(
+      obs.update(0.02, Vec2<double>::Zero(), Vec2<double>(0.0, nan), 9.81, lo, hi, 0.01, false),
+      Status::kNonFiniteInput);
   EXPECT_EQ(obs.estimate(), e);
 }
 

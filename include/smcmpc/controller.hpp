@@ -313,6 +313,10 @@ class Controller {
     observer_.reset();
     rotor_limited_ = false;
     u_attitude_last_.setZero();
+    thrust_last_N_ = Scalar(0);
+    thrust_accel_sum_.setZero();
+    thrust_accel_ticks_ = 0;
+    accel_model_ = accel_now_ = vert_accel_ = config_.quad.g_m_s2;
     mpc_.reset();
     mpc_.clear_input_bounds();
     mpc_.clear_input_reference();
@@ -368,6 +372,7 @@ class Controller {
       return out.status;
     }
     const State<Scalar>& xm = filter_.apply(x);  // measurement_filter (off: x itself)
+    if (config_.offset_free.enabled) accumulate_thrust_accel(xm);
     Status so = Status::kOk;
     if (due) {
       so = outer_step(t_s, xm, src);
@@ -375,6 +380,7 @@ class Controller {
     }
     const Status si = inner(t_s, xm, src, out);
     if ((out.saturated_low | out.saturated_high) != 0) rotor_limited_ = true;
+    thrust_last_N_ = out.wrench_achieved(3);
     out.outer_updated = due;
     out.qp_iterations = due ? hold_.qp_iterations : 0;
     out.outer_status = so;
@@ -456,17 +462,28 @@ class Controller {
     Vec2<Scalar> u;
     const Status sm = mpc_.step(xi, u);  // Eqs. (61)-(62)
     st = detail::worse(st, sm);
-    if (config_.offset_free.enabled) u -= observer_.estimate();  // the move: w - d_hat
-    rotor_limited_ = false;
     {
-      // On its bound: within a millionth of the box's width (the QP lands exactly on it).
+      // The MPC's move on its bound: within a millionth of the box's width (the QP lands
+      // exactly on it); with offset_free the plan w in its box (offset_free_bounds).
+      const Vec2<Scalar>& blo = config_.offset_free.enabled ? plan_lo_ : lo;
+      const Vec2<Scalar>& bhi = config_.offset_free.enabled ? plan_hi_ : hi;
       bool on = false;
       for (int i = 0; i < 2; ++i) {
-        const double eps = 1e-6 * (value_of(hi(i)) - value_of(lo(i))) + 1e-12;
-        on = on || value_of(u(i)) <= value_of(lo(i)) + eps ||
-             value_of(u(i)) >= value_of(hi(i)) - eps;
+        const double eps = 1e-6 * (value_of(bhi(i)) - value_of(blo(i))) + 1e-12;
+        on = on || value_of(u(i)) <= value_of(blo(i)) + eps ||
+             value_of(u(i)) >= value_of(bhi(i)) - eps;
       }
       hold_.envelope_limited = on;
+    }
+    if (config_.offset_free.enabled) {  // the move from w (Eq. (44)), within the move's box
+      u = move_from_plan(u);
+      for (int i = 0; i < 2; ++i) {
+        if (value_of(u(i)) < value_of(lo(i))) u(i) = lo(i);
+        if (value_of(u(i)) > value_of(hi(i))) u(i) = hi(i);
+      }
+    }
+    rotor_limited_ = false;
+    {
       using std::abs;
       using std::asin;
       using std::sqrt;
@@ -575,24 +592,84 @@ class Controller {
     (void)mpc_.set_input_bounds(-hold_.envelope.half_width, hold_.envelope.half_width);
   }
 
+  /// ControllerConfig::offset_free: the move u for the MPC's plan w. The MPC plans the total
+  /// horizontal acceleration (F_z / m)_model w of Eq. (44); less the estimated disturbance a_hat
+  /// that is the acceleration a the thrust must give. At the vertical acceleration G the thrust
+  /// holds now (F_z cos(phi) cos(theta) / m, Eq. (29), which the altitude law keeps), the thrust
+  /// direction with horizontal part u gives G u / sqrt(1 - |u|^2) (Eqs. (38)-(39)), so
+  ///   u = a / sqrt(|a|^2 + G^2).
+  /// Two simpler maps were measured and left (docs/offset-free.md): u = w - a_hat / (F_z / m)
+  /// with the model's thrust, which is rescheduled only when 1 % off (reschedule_rel_tol), so a
+  /// wind's share of the move was up to 1 % wrong and the estimate chased it; and the tangent
+  /// u = a / (F_z / m)_now, which at a tilt held against 0.3 g of wind is 10 % short of the
+  /// acceleration a change of u gives (1 / (1 - u^2): the thrust grows with the tilt to hold
+  /// the altitude): 0.63 against 0.40 mm calm on the 10 s eight with that wind across it.
+  Vec2<Scalar> move_from_plan(const Vec2<Scalar>& w) const noexcept {
+    using std::sqrt;
+    const Vec2<Scalar> a = w * accel_model_ - observer_.estimate_m_s2();  // [m/s^2]
+    return a / sqrt(a.squaredNorm() + vert_accel_ * vert_accel_);
+  }
+
+  /// ControllerConfig::offset_free: adds the last tick's horizontal acceleration from thrust,
+  /// F_z / m times the virtual control of the attitude (Eqs. (38)-(39)), the mean of the
+  /// attitude at both ends of the tick, with the thrust the mixer gave for it (held over the
+  /// tick). Their mean over an outer step is the step's velocity change without the disturbance
+  /// (Eq. (44) with the thrust as flown). With the model's thrust for the whole step the
+  /// estimate read the thrust's drift since the last rescheduling (up to 1 %) times the tilt held
+  /// against a wind as a disturbance: 0.010-0.014 m/s^2 RMS of estimate error in 0.3 g of wind
+  /// on the flat 10 s and 20 s eights (0.0001-0.006 calm); with the ticks' thrust below 0.0001
+  /// in both.
+  void accumulate_thrust_accel(const State<Scalar>& x) noexcept {
+    using namespace state_index;
+    const Vec2<Scalar> u_att = virtual_control(x(kPhi), x(kTheta), x(kPsi));  // Eqs. (38)-(39)
+    if (tick_ > 1) {
+      thrust_accel_sum_ +=
+          (u_att + u_attitude_last_) * (Scalar(0.5) * thrust_last_N_ / config_.quad.mass_kg);
+      ++thrust_accel_ticks_;
+    }
+    u_attitude_last_ = u_att;
+  }
+
   /// ControllerConfig::offset_free (disturbance_observer.hpp): updates the estimate from the
-  /// velocity change since the last outer step under the virtual control the attitude gave
-  /// meanwhile (Eqs. (38)-(39) of the measured attitude, the mean of both ends: what the inner
-  /// loop achieved, not what the MPC asked, so its lag is not read as a disturbance; frozen if a
-  /// rotor was at a limit), and moves the MPC's box [lo, hi] by it: the MPC plans the total
-  /// w = u + d_hat of Eq. (44) with a matched disturbance, and the move is w - d_hat.
+  /// velocity change since the last outer step and the thrust's acceleration meanwhile (the
+  /// ticks' sum of accumulate_thrust_accel: what the inner loop achieved, not what the MPC
+  /// asked, so its lag is not read as a disturbance; frozen if a rotor was at a limit), and
+  /// sets the plan's box: the MPC plans the total acceleration of Eq. (44) with the disturbance
+  /// matched, and move_from_plan turns it into the move.
   void offset_free_bounds(const Scalar& t_s, const State<Scalar>& x, const typename MpcType::Xi& xi,
                           const Vec2<Scalar>& lo, const Vec2<Scalar>& hi) noexcept {
     using namespace state_index;
-    const Scalar accel_per_u = mpc_.model_thrust_N() / config_.quad.mass_kg;  // Eq. (44)
-    const Vec2<Scalar> u_att = virtual_control(x(kPhi), x(kTheta), x(kPsi));  // Eqs. (38)-(39)
-    const Vec2<Scalar> u_mean = (u_att + u_attitude_last_) * Scalar(0.5);
-    u_attitude_last_ = u_att;
-    (void)observer_.update(t_s, Vec2<Scalar>(xi(1), xi(3)), u_mean, accel_per_u, lo, hi,
+    accel_model_ = mpc_.model_thrust_N() / config_.quad.mass_kg;  // Eq. (44) as planned
+    accel_now_ = accel_model_;
+    if (tick_ > 1) {  // the thrust of the last tick, within the model's band (ERRATA E7)
+      const MpcOptions<Scalar>& o = config_.mpc_options;
+      const Scalar g = config_.quad.g_m_s2;
+      accel_now_ = thrust_last_N_ / config_.quad.mass_kg;
+      const Scalar a_min = o.thrust_band_min * g, a_max = o.thrust_band_max * g;
+      if (value_of(accel_now_) < value_of(a_min)) accel_now_ = a_min;
+      if (value_of(accel_now_) > value_of(a_max)) accel_now_ = a_max;
+    }
+    {
+      using std::cos;
+      vert_accel_ = accel_now_ * cos(x(kPhi)) * cos(x(kTheta));  // Eq. (29) [m/s^2]
+      if (!(value_of(vert_accel_) > 0.0)) vert_accel_ = config_.quad.g_m_s2;
+    }
+    // The thrust's mean horizontal acceleration since the last outer step (the ticks' sum of
+    // accumulate_thrust_accel); none yet (the first step): the model's at this attitude.
+    const Vec2<Scalar> a_thrust =
+        thrust_accel_ticks_ > 0 ? Vec2<Scalar>(thrust_accel_sum_ / Scalar(thrust_accel_ticks_))
+                                : Vec2<Scalar>(u_attitude_last_ * accel_now_);
+    thrust_accel_sum_.setZero();
+    thrust_accel_ticks_ = 0;
+    (void)observer_.update(t_s, Vec2<Scalar>(xi(1), xi(3)), a_thrust, accel_now_, lo, hi,
                            config_.mpc.dt_s, rotor_limited_);
-    const Vec2<Scalar>& d = observer_.estimate();
-    (void)mpc_.set_input_bounds(lo + d, hi + d);
-    hold_.disturbance_m_s2 = d * accel_per_u;
+    // The plan's box: (F_z / m)_model w - a_hat = (F_z / m)_now u for u in [lo, hi], the
+    // move's box at the thrust of now (move_from_plan is that map at the current tilt).
+    const Vec2<Scalar>& a_hat = observer_.estimate_m_s2();
+    plan_lo_ = (lo * accel_now_ + a_hat) / accel_model_;
+    plan_hi_ = (hi * accel_now_ + a_hat) / accel_model_;
+    (void)mpc_.set_input_bounds(plan_lo_, plan_hi_);
+    hold_.disturbance_m_s2 = observer_.estimate_m_s2();
     hold_.disturbance_frozen = observer_.frozen();
   }
 
@@ -624,7 +701,7 @@ class Controller {
   void plan_rates(const Scalar& psi, const AttitudeAngles<Scalar>& now) noexcept {
     if (N < 2) return;
     Vec2<Scalar> u1 = mpc_.solution().template segment<2>(N >= 2 ? 2 : 0);
-    if (config_.offset_free.enabled) u1 -= observer_.estimate();
+    if (config_.offset_free.enabled) u1 = move_from_plan(u1);
     AttitudeAngles<Scalar> next;
     if (attitude_reference(u1, psi, config_.attitude_mode, next) == Status::kNonFiniteInput) {
       return;
@@ -645,8 +722,20 @@ class Controller {
   Scalar tick_s_ = Scalar(0);  ///< 1 / inner_rate_hz [s]
   /// offset_free: a rotor was at a limit on some tick since the last outer step.
   bool rotor_limited_ = false;
-  /// offset_free: the virtual control of the attitude at the last outer step (Eqs. (38)-(39)).
+  /// offset_free: the virtual control of the attitude on the last tick (Eqs. (38)-(39)).
   Vec2<Scalar> u_attitude_last_ = Vec2<Scalar>::Zero();
+  /// offset_free: the thrust the mixer gave on the last tick [N].
+  Scalar thrust_last_N_ = Scalar(0);
+  /// offset_free: the sum of the ticks' horizontal accelerations from thrust since the last
+  /// outer step [m/s^2], and their number.
+  Vec2<Scalar> thrust_accel_sum_ = Vec2<Scalar>::Zero();
+  int thrust_accel_ticks_ = 0;
+  /// offset_free: F_z / m of the MPC's model and of the last tick's thrust, at the latest outer
+  /// step [m/s^2] (move_from_plan).
+  Scalar accel_model_ = Scalar(1), accel_now_ = Scalar(1);
+  /// offset_free: the plan's box at the latest outer step (offset_free_bounds).
+  Vec2<Scalar> plan_lo_ = Vec2<Scalar>::Zero(), plan_hi_ = Vec2<Scalar>::Zero();
+  Scalar vert_accel_ = Scalar(1);         ///< offset_free: the thrust's vertical acceleration then
   std::int64_t attitude_lost_ticks_ = 0;  ///< loss_of_control: ticks the attitude criterion held
   std::int64_t position_lost_ticks_ = 0;  ///< loss_of_control: ticks the position criterion held
   std::int64_t attitude_hold_ticks_ = 0;  ///< attitude_hold_s in whole ticks

@@ -14,25 +14,32 @@
 /// input, the condition of Maeder, Borrelli and Morari (2009) met (one disturbance per tracked
 /// axis, A - I and B_d of full column rank on the velocities).
 ///
-/// The estimate is a first-order filter of what each step's velocity change implies:
-///   d_k = (v(k) - v(k-1)) / ((F_z / m) (t_k - t_k-1)) - u_att,
-/// with u_att the virtual control the attitude gave over the step (Eqs. (38)-(39) of the
-/// measured attitude; the Controller passes the mean of both ends). Not the move the MPC asked:
+/// The estimate is a first-order filter, in m/s^2, of the acceleration each step's velocity
+/// change implies beyond the model's:
+///   a_k = (v(k) - v(k-1)) / (t_k - t_k-1) - mean over the step of (F_z / m) u_att,
+/// with u_att the virtual control the attitude gave (Eqs. (38)-(39) of the measured attitude)
+/// and F_z the thrust the mixer gave: the Controller sums them tick by tick (the mean of the
+/// attitude at both ends of each tick). Not the move the MPC asked:
 /// the inner loop's lag behind it would be read as a disturbance (on the paper's cases that
 /// tripled the roll and pitch IAE); with the attitude's own virtual control the estimate is
 /// the outside push alone, and still offset-free in steady state, where the attitude holds the
 /// move (u_att = u),
-///   d_hat <- d_hat + a (d_k - d_hat),  a = min(1, (t_k - t_k-1) / time_constant_s),
-/// so it follows a step of the disturbance with time constant time_constant_s (5 time constants
-/// to within 1 %). Velocity noise of sigma reaches the estimate as about a sigma / ((F_z/m) dt)
+///   a_hat <- a_hat + a (a_k - a_hat),  a = min(1, (t_k - t_k-1) / time_constant_s),
+/// and d_hat = a_hat / (F_z / m) at each step's F_z. Filtered in m/s^2, not in units of u: a
+/// steady wind is a constant force, but its share of u changes with the thrust the path needs
+/// (ThrustModel::kScheduled), and a filter of d_hat lagged that change (on a 10 s eight in 0.3 g
+/// of wind across it, 3.7 mm of tracking error against 0.6 mm calm; docs/offset-free.md). The
+/// filter follows a step of the disturbance with time constant time_constant_s (5 time
+/// constants to within 1 %). Velocity noise of sigma reaches the estimate as about a sigma / dt
 /// (the difference telescopes in the filter); measured with typical sensor noise (2 cm/s) and
 /// digital(SensorNoise)'s measurement filter: a standard deviation of 0.015 m/s^2
 /// (docs/offset-free.md).
 ///
 /// Anti-windup: the estimate is frozen while the inner loop could not give the move (a rotor
 /// at a limit since the last step: the velocity change is then not the model's), and bounded
-/// to what the move's box can hold, d_hat in [-f hi, -f lo] for u in [lo, hi]: it never asks for
-/// a tilt the envelope does not allow, and after a burst beyond it there is nothing to unwind.
+/// to what the move's box can hold, d_hat in [-f hi, -f lo] for u in [lo, hi] (a_hat within
+/// F_z / m times that): it never asks for a tilt the envelope does not allow, and after a burst
+/// beyond it there is nothing to unwind.
 /// A gap (no step for more than twice the model step, or the first step after reset()) only
 /// restarts the difference.
 ///
@@ -86,19 +93,22 @@ class DisturbanceObserver {
   /// Forgets the estimate and the last sample.
   void reset() noexcept {
     estimate_.setZero();
+    estimate_m_s2_.setZero();
     has_sample_ = false;
     frozen_ = false;
   }
 
   /// One outer step at t_s [s]: the measured horizontal velocity `vel_m_s` = (x_dot, y_dot)
-  /// [m/s], the virtual control u the attitude gave since the last step (Eqs. (38)-(39); the
-  /// move, if the attitude followed it exactly), the model's acceleration per unit
-  /// of u, F_z / m [m/s^2] (Eq. (44)), the box [lo, hi] of this step's move, the model step
-  /// dt_s [s], and `freeze`: the inner loop did not give the move since the last step.
-  Status update(const Scalar& t_s, const Vec& vel_m_s, const Vec& u_attitude,
+  /// [m/s], the horizontal acceleration the thrust gave since the last step, `thrust_accel_m_s2`
+  /// (F_z / m times the virtual control of the attitude, Eqs. (38)-(39), averaged over the
+  /// step: the model's acceleration of Eq. (44) without the disturbance), the model's
+  /// acceleration per unit of u, F_z / m [m/s^2] (Eq. (44); converts the estimate to units of u
+  /// and scales the box), the box [lo, hi] of this step's move, the model step dt_s [s], and
+  /// `freeze`: the inner loop did not give the move since the last step.
+  Status update(const Scalar& t_s, const Vec& vel_m_s, const Vec& thrust_accel_m_s2,
                 const Scalar& accel_per_u_m_s2, const Vec& lo, const Vec& hi, const Scalar& dt_s,
                 bool freeze) noexcept {
-    if (!is_finite(t_s) || !all_finite(vel_m_s) || !all_finite(u_attitude) ||
+    if (!is_finite(t_s) || !all_finite(vel_m_s) || !all_finite(thrust_accel_m_s2) ||
         !is_finite(accel_per_u_m_s2) || !all_finite(lo) || !all_finite(hi) || !is_finite(dt_s)) {
       return Status::kNonFiniteInput;
     }
@@ -110,16 +120,19 @@ class DisturbanceObserver {
       Scalar a = gap / settings_.time_constant_s;
       if (value_of(a) > 1.0) a = Scalar(1);
       for (int i = 0; i < 2; ++i) {
-        const Scalar implied = (vel_m_s(i) - vel_last_(i)) / (accel_per_u_m_s2 * gap) -
-                               u_attitude(i);  // Eq. (44) solved for d
-        estimate_(i) += a * (implied - estimate_(i));
+        const Scalar implied = (vel_m_s(i) - vel_last_(i)) / gap -
+                               thrust_accel_m_s2(i);  // Eq. (44) solved for d [m/s^2]
+        estimate_m_s2_(i) += a * (implied - estimate_m_s2_(i));
       }
     }
-    for (int i = 0; i < 2; ++i) {  // anti-windup: what the box can hold
-      const Scalar top = -settings_.bound_fraction * lo(i);
-      const Scalar bottom = -settings_.bound_fraction * hi(i);
-      if (value_of(estimate_(i)) > value_of(top)) estimate_(i) = top;
-      if (value_of(estimate_(i)) < value_of(bottom)) estimate_(i) = bottom;
+    if (value_of(accel_per_u_m_s2) > 0.0) {
+      for (int i = 0; i < 2; ++i) {  // anti-windup: what the box can hold at this step's F_z / m
+        const Scalar top = -settings_.bound_fraction * lo(i) * accel_per_u_m_s2;
+        const Scalar bottom = -settings_.bound_fraction * hi(i) * accel_per_u_m_s2;
+        if (value_of(estimate_m_s2_(i)) > value_of(top)) estimate_m_s2_(i) = top;
+        if (value_of(estimate_m_s2_(i)) < value_of(bottom)) estimate_m_s2_(i) = bottom;
+      }
+      estimate_ = estimate_m_s2_ / accel_per_u_m_s2;  // in units of u for this step's model
     }
     t_last_ = t_s;
     vel_last_ = vel_m_s;
@@ -127,8 +140,10 @@ class DisturbanceObserver {
     return Status::kOk;
   }
 
-  /// The estimate d_hat in units of u (multiply by F_z / m for [m/s^2]).
+  /// The estimate d_hat in units of u: estimate_m_s2() over the last update's F_z / m.
   const Vec& estimate() const noexcept { return estimate_; }
+  /// The estimate as a horizontal acceleration [m/s^2] (what is filtered and bounded).
+  const Vec& estimate_m_s2() const noexcept { return estimate_m_s2_; }
   /// The last update() was frozen (anti-windup).
   bool frozen() const noexcept { return frozen_; }
   /// The settings.
@@ -136,7 +151,8 @@ class DisturbanceObserver {
 
  private:
   OffsetFreeSettings<Scalar> settings_;
-  Vec estimate_ = Vec::Zero();
+  Vec estimate_ = Vec::Zero();       ///< in units of u
+  Vec estimate_m_s2_ = Vec::Zero();  ///< [m/s^2]
   Vec vel_last_ = Vec::Zero();
   Scalar t_last_ = Scalar(0);
   bool has_sample_ = false;
