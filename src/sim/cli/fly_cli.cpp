@@ -86,9 +86,10 @@ void add_flags(CLI::App& app, RawFlags& f) {
                  "paper: continuous inner loop (SMC inside the integrator) with the paper's "
                  "arctan law and sign rule (ControllerConfig::paper()); ERRATA E9, E10. "
                  "agile: digital with the envelope-aware outer loop (ControllerConfig::agile()). "
-                 "flight: the preset to fly, agile with a faster outer loop, the path's "
-                 "acceleration as input reference and the offset-free estimate "
-                 "(ControllerConfig::flight(), docs/presets.md)")
+                 "flight: the preset to fly, agile with the path's acceleration as input "
+                 "reference read ahead by the attitude loop's lag, roll/pitch reference rates "
+                 "from the path's yaw and the offset-free estimate (ControllerConfig::flight(), "
+                 "docs/presets.md)")
       ->check(CLI::IsMember({"digital", "paper", "agile", "flight"}))
       ->capture_default_str();
   app.add_option("--scenario", f.scenario,
