@@ -89,7 +89,7 @@ Flown fly(const Cfg& cfg, const Trajectory<double>& path, double duration_s, dou
   TrajectoryPoint<double> p0;
   path.evaluate(0.0, p0);
   s.x0.head<3>() = p0.pos_m;
-  s.x0(8) = p0.yaw_rad;
+  s.x0(state_index::kPsi) = p0.yaw_rad;
   Recorder rec(from_s);
   const NoDisturbance<double> none;
   const RunResult r = sim::simulate(cfg, v, path, none, s, &rec);
@@ -139,7 +139,25 @@ TEST(ClosedLoopFlight, HoversWithAPayload) {
       EXPECT_TRUE(h.ok) << m << " " << w;
       EXPECT_LT(h.offset.head<2>().norm(), 0.005) << m << " " << w;
       EXPECT_LT(std::abs(h.offset(2)), 0.005) << m << " " << w;
+      // The altitude is offset-free too (offset_free.altitude): without the vertical estimate
+      // the sampled band leaves 1.85 mm.
+      EXPECT_LT(std::abs(h.offset(2)), 1e-4) << m << " " << w;
     }
+  }
+  // flight(typical) on typical sensor noise (the noise design's wider altitude band left
+  // digital(SensorNoise) 8.0 mm with +30 %): the mean error over the last 5 s.
+  const Cfg noisy = Cfg::flight(SensorNoise<double>::typical());
+  for (const double m : {0.7, 1.3}) {
+    const Flown h =
+        fly(noisy, test::HoldPoint(), 20.0, 15.0, Vec3<double>(0.15 * kG, 0, 0), m, true);
+    if (print()) {
+      std::printf(
+          "| flight(typical), noisy, mass x%.1f, wind 0.15 g | %.4f mm | altitude %.4f mm |\n", m,
+          1e3 * h.offset.head<2>().norm(), 1e3 * std::abs(h.offset(2)));
+    }
+    EXPECT_TRUE(h.ok) << m;
+    EXPECT_LT(h.offset.head<2>().norm(), 0.005) << m;
+    EXPECT_LT(std::abs(h.offset(2)), 0.005) << m;
   }
 }
 

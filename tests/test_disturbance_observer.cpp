@@ -86,6 +86,46 @@ TYPED_TEST(DisturbanceObserverTest, AConstantForceIsConstantWhileTheThrustChange
   }
 }
 
+// The vertical estimate (OffsetFreeSettings::altitude) on the altitude's model, z_dot' =
+// (a_z - g) + d_z with any thrust: the closed form of the first-order filter step by step; it is
+// held within [lo, hi], frozen with `freeze`, and a non-finite input keeps it.
+TYPED_TEST(DisturbanceObserverTest, TheVerticalEstimateFollowsAStepAndIsBounded) {
+  using S = TypeParam;
+  OffsetFreeSettings<S> set;
+  set.enabled = true;
+  DisturbanceObserver<S> obs(set);
+  const double dt = 0.01, g = 9.81, alpha = dt / 0.5, d = -2.2;  // a payload's pull [m/s^2]
+  const S lo(-4.9), hi(4.9);
+  S vz(0.1);
+  ASSERT_EQ(obs.update_vertical(S(0), vz, S(g), S(g), lo, hi, S(dt), false), Status::kOk);
+  const double tol = std::is_same<S, float>::value ? 5e-4 : 1e-11;
+  for (int k = 1; k <= 200; ++k) {
+    const double a_z = g * (1.0 + 0.1 * std::sin(0.2 * k));  // the thrust's vertical accel
+    vz += S(dt * ((a_z - g) + d));
+    ASSERT_EQ(obs.update_vertical(S(k * dt), vz, S(a_z), S(g), lo, hi, S(dt), false), Status::kOk);
+    ASSERT_NEAR(value_of(obs.estimate_z_m_s2()), d * (1.0 - std::pow(1.0 - alpha, k)),
+                tol * std::abs(d))
+        << k;
+  }
+  const S held = obs.estimate_z_m_s2();
+  vz += S(dt * 30.0);  // a jump while a rotor is at a limit: not read
+  ASSERT_EQ(obs.update_vertical(S(201 * dt), vz, S(g), S(g), lo, hi, S(dt), true), Status::kOk);
+  EXPECT_EQ(value_of(obs.estimate_z_m_s2()), value_of(held));
+  EXPECT_EQ(obs.update_vertical(S(202 * dt), S(std::numeric_limits<double>::quiet_NaN()), S(g),
+                                S(g), lo, hi, S(dt), false),
+            Status::kNonFiniteInput);
+  EXPECT_EQ(value_of(obs.estimate_z_m_s2()), value_of(held));
+  // A pull beyond what the thrust band holds: the estimate stops at lo.
+  for (int k = 203; k <= 1500; ++k) {
+    vz += S(dt * -20.0);
+    (void)obs.update_vertical(S(k * dt), vz, S(g), S(g), lo, hi, S(dt), false);
+    ASSERT_GE(value_of(obs.estimate_z_m_s2()), value_of(lo));
+  }
+  EXPECT_EQ(value_of(obs.estimate_z_m_s2()), value_of(lo));
+  obs.reset();
+  EXPECT_EQ(value_of(obs.estimate_z_m_s2()), 0.0);
+}
+
 // AutoDiff: the derivative of the estimate with respect to the disturbance is that of the
 // closed form, 1 - (1 - a)^n.
 TEST(DisturbanceObserver, AutoDiffCarriesTheDerivativeOfTheEstimate) {

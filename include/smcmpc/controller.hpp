@@ -95,6 +95,10 @@ struct ControllerOutput {
   /// ControllerConfig::offset_free: the estimated horizontal acceleration disturbance
   /// (x, y, world frame) of the latest outer step [m/s^2] (0 when off).
   Vec2<Scalar> disturbance_m_s2 = Vec2<Scalar>::Zero();
+  /// ControllerConfig::offset_free with offset_free.altitude: the estimated vertical
+  /// acceleration disturbance of the latest outer step [m/s^2], cancelled in the altitude law
+  /// (0 when off).
+  Scalar disturbance_z_m_s2 = Scalar(0);
   /// ControllerConfig::offset_free: the estimate was frozen at the latest outer step (a rotor
   /// was at a limit since the step before: anti-windup).
   bool disturbance_frozen = false;
@@ -155,7 +159,8 @@ struct OuterHold {
   EnvelopeBounds<Scalar> envelope{};
   /// ControllerOutput::disturbance_m_s2 and disturbance_frozen (offset_free only).
   Vec2<Scalar> disturbance_m_s2 = Vec2<Scalar>::Zero();
-  bool disturbance_frozen = false;  ///< ControllerOutput::disturbance_frozen
+  Scalar disturbance_z_m_s2 = Scalar(0);  ///< ControllerOutput::disturbance_z_m_s2
+  bool disturbance_frozen = false;        ///< ControllerOutput::disturbance_frozen
 };
 /// @var OuterHold::phi_r
 /// Held roll reference [rad].
@@ -315,6 +320,8 @@ class Controller {
     u_attitude_last_.setZero();
     thrust_last_N_ = Scalar(0);
     thrust_accel_sum_.setZero();
+    thrust_vert_sum_ = Scalar(0);
+    n_z_last_ = Scalar(1);
     thrust_accel_ticks_ = 0;
     accel_model_ = accel_now_ = vert_accel_ = config_.quad.g_m_s2;
     mpc_.reset();
@@ -538,7 +545,8 @@ class Controller {
     ref.psi_ddot = r.psi_ddot_rad_s2;
     ref.z = r.z_m;
     ref.z_dot = r.z_dot_m_s;
-    ref.z_ddot = r.z_ddot_m_s2;
+    // offset_free.altitude: the estimated vertical disturbance cancelled (Eq. (29)).
+    ref.z_ddot = r.z_ddot_m_s2 - hold_.disturbance_z_m_s2;
     SmcOutput<Scalar> so;
     out.smc_status = smc_.step(x, ref, so);  // Eqs. (20)-(35)
     MixerOutput<Scalar> mo;
@@ -561,6 +569,7 @@ class Controller {
     out.tilt_bound_rad = hold_.tilt_bound_rad;
     out.u_bound = hold_.u_bound;
     out.disturbance_m_s2 = hold_.disturbance_m_s2;
+    out.disturbance_z_m_s2 = hold_.disturbance_z_m_s2;
     out.disturbance_frozen = hold_.disturbance_frozen;
     out.outer_updated = false;
     out.qp_iterations = 0;
@@ -621,13 +630,17 @@ class Controller {
   /// in both.
   void accumulate_thrust_accel(const State<Scalar>& x) noexcept {
     using namespace state_index;
+    using std::cos;
     const Vec2<Scalar> u_att = virtual_control(x(kPhi), x(kTheta), x(kPsi));  // Eqs. (38)-(39)
+    const Scalar n_z = cos(x(kPhi)) * cos(x(kTheta));                         // Eq. (29)
     if (tick_ > 1) {
-      thrust_accel_sum_ +=
-          (u_att + u_attitude_last_) * (Scalar(0.5) * thrust_last_N_ / config_.quad.mass_kg);
+      const Scalar k = Scalar(0.5) * thrust_last_N_ / config_.quad.mass_kg;
+      thrust_accel_sum_ += (u_att + u_attitude_last_) * k;
+      thrust_vert_sum_ += (n_z + n_z_last_) * k;
       ++thrust_accel_ticks_;
     }
     u_attitude_last_ = u_att;
+    n_z_last_ = n_z;
   }
 
   /// ControllerConfig::offset_free (disturbance_observer.hpp): updates the estimate from the
@@ -659,7 +672,20 @@ class Controller {
     const Vec2<Scalar> a_thrust =
         thrust_accel_ticks_ > 0 ? Vec2<Scalar>(thrust_accel_sum_ / Scalar(thrust_accel_ticks_))
                                 : Vec2<Scalar>(u_attitude_last_ * accel_now_);
+    if (config_.offset_free.altitude) {
+      // The vertical estimate, bounded by what the thrust band of ERRATA E7 can hold.
+      const MpcOptions<Scalar>& o = config_.mpc_options;
+      const Scalar g = config_.quad.g_m_s2;
+      const Scalar a_z = thrust_accel_ticks_ > 0
+                             ? Scalar(thrust_vert_sum_ / Scalar(thrust_accel_ticks_))
+                             : Scalar(vert_accel_);
+      (void)observer_.update_vertical(t_s, x(kZd), a_z, g, -(o.thrust_band_max - Scalar(1)) * g,
+                                      (Scalar(1) - o.thrust_band_min) * g, config_.mpc.dt_s,
+                                      rotor_limited_);
+      hold_.disturbance_z_m_s2 = observer_.estimate_z_m_s2();
+    }
     thrust_accel_sum_.setZero();
+    thrust_vert_sum_ = Scalar(0);
     thrust_accel_ticks_ = 0;
     (void)observer_.update(t_s, Vec2<Scalar>(xi(1), xi(3)), a_thrust, accel_now_, lo, hi,
                            config_.mpc.dt_s, rotor_limited_);
@@ -730,6 +756,9 @@ class Controller {
   /// outer step [m/s^2], and their number.
   Vec2<Scalar> thrust_accel_sum_ = Vec2<Scalar>::Zero();
   int thrust_accel_ticks_ = 0;
+  /// offset_free: the same sum of the thrust's vertical accelerations [m/s^2], and the last
+  /// tick's cos(phi) cos(theta) (Eq. (29)).
+  Scalar thrust_vert_sum_ = Scalar(0), n_z_last_ = Scalar(1);
   /// offset_free: F_z / m of the MPC's model and of the last tick's thrust, at the latest outer
   /// step [m/s^2] (move_from_plan).
   Scalar accel_model_ = Scalar(1), accel_now_ = Scalar(1);

@@ -66,6 +66,9 @@ struct OffsetFreeSettings {
   /// The estimate is held within this fraction of the move's box, in [0, 1] (1: the whole
   /// box; the estimate may then ask for the whole tilt the envelope allows).
   Scalar bound_fraction = Scalar(1);
+  /// Also a vertical estimate, cancelled in the altitude law's reference acceleration
+  /// (Eq. (29)): no altitude offset from a payload or a thrust coefficient that is off.
+  bool altitude = true;
 
   /// Every invalid field, named `<prefix>.<field>`. Empty when valid.
   ConfigIssues check(const std::string& prefix = "offset_free") const {
@@ -95,6 +98,8 @@ class DisturbanceObserver {
     estimate_.setZero();
     estimate_m_s2_.setZero();
     has_sample_ = false;
+    estimate_z_ = Scalar(0);
+    has_sample_z_ = false;
     frozen_ = false;
   }
 
@@ -140,6 +145,42 @@ class DisturbanceObserver {
     return Status::kOk;
   }
 
+  /// The vertical part (OffsetFreeSettings::altitude), once per outer step like update(): the
+  /// measured vertical velocity z_dot [m/s], the thrust's mean vertical acceleration over the
+  /// step, F_z cos(phi) cos(theta) / m of the model's mass (Eq. (29)) [m/s^2], g [m/s^2], the
+  /// bounds [lo, hi] of the estimate [m/s^2] (what the thrust band can hold), the model step
+  /// dt_s [s] and `freeze` (a rotor at a limit since the last step). The estimate is the
+  /// first-order filter of
+  ///   d_z,k = (z_dot(k) - z_dot(k-1)) / (t_k - t_k-1) - (thrust_accel_z - g),
+  /// with the time constant of the horizontal one; a gap restarts the difference, non-finite
+  /// inputs keep the estimate.
+  Status update_vertical(const Scalar& t_s, const Scalar& z_dot_m_s,
+                         const Scalar& thrust_accel_z_m_s2, const Scalar& g_m_s2, const Scalar& lo,
+                         const Scalar& hi, const Scalar& dt_s, bool freeze) noexcept {
+    if (!is_finite(t_s) || !is_finite(z_dot_m_s) || !is_finite(thrust_accel_z_m_s2) ||
+        !is_finite(g_m_s2) || !is_finite(lo) || !is_finite(hi) || !is_finite(dt_s)) {
+      return Status::kNonFiniteInput;
+    }
+    const Scalar gap = t_s - t_last_z_;
+    const bool usable =
+        has_sample_z_ && value_of(gap) > 0.0 && value_of(gap) <= 2.0 * value_of(dt_s);
+    if (usable && !freeze) {
+      Scalar a = gap / settings_.time_constant_s;
+      if (value_of(a) > 1.0) a = Scalar(1);
+      const Scalar implied = (z_dot_m_s - z_dot_last_) / gap - (thrust_accel_z_m_s2 - g_m_s2);
+      estimate_z_ += a * (implied - estimate_z_);
+    }
+    if (value_of(estimate_z_) > value_of(hi)) estimate_z_ = hi;
+    if (value_of(estimate_z_) < value_of(lo)) estimate_z_ = lo;
+    t_last_z_ = t_s;
+    z_dot_last_ = z_dot_m_s;
+    has_sample_z_ = true;
+    return Status::kOk;
+  }
+
+  /// The vertical estimate [m/s^2] (update_vertical; 0 when it is not used).
+  const Scalar& estimate_z_m_s2() const noexcept { return estimate_z_; }
+
   /// The estimate d_hat in units of u: estimate_m_s2() over the last update's F_z / m.
   const Vec& estimate() const noexcept { return estimate_; }
   /// The estimate as a horizontal acceleration [m/s^2] (what is filtered and bounded).
@@ -157,6 +198,10 @@ class DisturbanceObserver {
   Scalar t_last_ = Scalar(0);
   bool has_sample_ = false;
   bool frozen_ = false;
+  Scalar estimate_z_ = Scalar(0);  ///< the vertical estimate [m/s^2]
+  Scalar z_dot_last_ = Scalar(0);
+  Scalar t_last_z_ = Scalar(0);
+  bool has_sample_z_ = false;
 };
 
 }  // namespace smcmpc
