@@ -1,14 +1,15 @@
 /// @file
 /// The offset-free outer loop (docs/offset-free.md): an estimate of a constant, or slowly
-/// varying, horizontal acceleration disturbance per axis (a steady wind, a centre-of-mass or
-/// thrust-direction offset, a model error), from the velocity the MPC measures and the virtual
-/// control the measured attitude gave, for the MPC of Eqs. (41)-(62) to cancel.
+/// varying, horizontal acceleration disturbance per axis (a steady wind, a thrust axis that
+/// leans, a model error; not a torque, docs/offset-free.md), from the velocity the MPC measures
+/// and the virtual control the measured attitude gave, for the MPC of Eqs. (41)-(62) to cancel.
 ///
-/// The model of the outer loop, Eq. (44) (ERRATA E7), with the disturbance d in units of u (the
-/// horizontal acceleration divided by F_z / m) entering where the move does:
-///   v(k+1) = v(k) + (F_z / m) dt (u(k) + d).
-/// So the disturbance is matched: the MPC may plan on the total w = u + d_hat with its box
-/// moved by d_hat, and the move applied is u = w - d_hat. With d_hat = d its steady state is
+/// The model of the outer loop, Eq. (44) (ERRATA E7), with a horizontal acceleration
+/// disturbance d [m/s^2] entering where the thrust's acceleration does:
+///   v(k+1) = v(k) + dt ((F_z / m) u(k) + d).
+/// So the disturbance is matched: the MPC plans the total acceleration (F_z / m) w, and the
+/// Controller turns (F_z / m) w - d_hat into the move (Controller::move_from_plan, the exact
+/// thrust direction) with the plan's box moved to match. With d_hat = d its steady state is
 /// that of the undisturbed loop (zero position and velocity error on a point or a path): the
 /// offset-free construction of Pannocchia and Rawlings (2003) with the disturbance on the
 /// input, the condition of Maeder, Borrelli and Morari (2009) met (one disturbance per tracked
