@@ -41,8 +41,12 @@ class Recorder final : public sim::TickObserver {
     if (r.t_s >= from_) {
       mean += e;
       sq += e.squaredNorm();
+      attitude_mean += Vec3<double>(r.x(state_index::kPhi) - r.ctrl.phi_r,
+                                    r.x(state_index::kTheta) - r.ctrl.theta_r,
+                                    r.x(state_index::kPsi) - r.ctrl.psi_r);
       ++n;
     }
+    attitude_estimate = r.ctrl.disturbance_attitude_rad_s2;
     if (r.t_s >= after_) {
       min_x = std::min(min_x, e(0));
       if (e.norm() > 0.01) last_outside_s = r.t_s;
@@ -53,6 +57,10 @@ class Recorder final : public sim::TickObserver {
   }
   Vec3<double> offset() const { return n > 0 ? Vec3<double>(mean / double(n)) : mean; }
   double rms() const { return n > 0 ? std::sqrt(sq / double(n)) : 0.0; }
+  /// The mean attitude error (phi - phi_r, theta - theta_r, psi - psi_r) over [from, end] [rad].
+  Vec3<double> attitude_offset() const {
+    return n > 0 ? Vec3<double>(attitude_mean / double(n)) : attitude_mean;
+  }
   /// The first time from which the x estimate stays within `tol` of `value` [s].
   double settled_s(double value, double tol) const {
     double since = -1.0;
@@ -64,7 +72,9 @@ class Recorder final : public sim::TickObserver {
     return since;
   }
   bool lost = false;
-  Vec3<double> mean = Vec3<double>::Zero();
+  Vec3<double> mean = Vec3<double>::Zero(), attitude_mean = Vec3<double>::Zero();
+  /// The last tick's attitude estimate (ControllerOutput::disturbance_attitude_rad_s2).
+  Vec3<double> attitude_estimate = Vec3<double>::Zero();
   double sq = 0.0, min_x = 1e9, last_outside_s = -1.0;
   long n = 0;
   std::vector<double> dhat_x, t;

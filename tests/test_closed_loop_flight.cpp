@@ -67,15 +67,17 @@ class IssueEight final : public Trajectory<double> {
 struct Flown {
   bool ok = false, lost = false;
   Vec3<double> offset = Vec3<double>::Zero();
+  Vec3<double> attitude_offset = Vec3<double>::Zero();    ///< [rad]
+  Vec3<double> attitude_estimate = Vec3<double>::Zero();  ///< at the end [rad/s^2]
   double rms = 0.0, limit_fraction = 0.0, dw_mean = 0.0;
 };
 
 /// Flies `path` for `duration_s` from its start point in the harness; offset and RMS from
 /// `from_s`. The true vehicle: the model with its mass times `mass_factor`, a constant wind,
-/// and typical sensor noise when `noisy`.
+/// typical sensor noise when `noisy`, and a constant torque [N m] (body frame).
 Flown fly(const Cfg& cfg, const Trajectory<double>& path, double duration_s, double from_s,
           const Vec3<double>& wind_m_s2 = Vec3<double>::Zero(), double mass_factor = 1.0,
-          bool noisy = false) {
+          bool noisy = false, const Vec3<double>& torque_Nm = Vec3<double>::Zero()) {
   VehicleParams v = VehicleParams::ideal(cfg.quad);
   v.quad.mass_kg *= mass_factor;
   v.wind.constant_m_s2 = wind_m_s2;
@@ -91,11 +93,13 @@ Flown fly(const Cfg& cfg, const Trajectory<double>& path, double duration_s, dou
   s.x0.head<3>() = p0.pos_m;
   s.x0(state_index::kPsi) = p0.yaw_rad;
   Recorder rec(from_s);
-  const NoDisturbance<double> none;
-  const RunResult r = sim::simulate(cfg, v, path, none, s, &rec);
+  const ConstantDisturbance<double> torque(Vec3<double>::Zero(), torque_Nm);
+  const RunResult r = sim::simulate(cfg, v, path, torque, s, &rec);
   return Flown{r.ok,
                rec.lost,
                rec.offset(),
+               rec.attitude_offset(),
+               rec.attitude_estimate,
                rec.rms(),
                r.stats.rotor_limit_fraction,
                r.stats.rotor_delta_mean_rad_s};
@@ -190,6 +194,69 @@ TEST(ClosedLoopFlight, OwnLoopHoversInWindAndWithAPayload) {
     EXPECT_LT(r.mean_error_m.head<2>().norm(), 0.005);
     EXPECT_LT(std::abs(r.mean_error_m(2)), 0.005);
   }
+}
+
+// A constant torque: a centre of mass 1 cm off the rotors' centre along x, along y and both
+// (the weight's moment, m g 1 cm), a yaw torque of 0.005 N m (a rotor's drag coefficient 10 %
+// off), and all of them in 0.15 g of wind. With offset_free.attitude the estimate cancels it in
+// the attitude laws: no attitude offset, and so no position offset. Without it the sampled
+// band holds the torque with a surface offset: 1.2 mrad and 0.9 mm for the 1 cm offset.
+TEST(ClosedLoopFlight, HoversWithATorqueWithoutAnOffset) {
+  const Cfg cfg = Cfg::flight();
+  Cfg without = cfg;
+  without.offset_free.attitude = false;
+  const double mgl = cfg.quad.mass_kg * kG * 0.01;  // [N m]
+  struct Case {
+    const char* name;
+    Vec3<double> torque_Nm, wind_g;
+  };
+  for (const Case& c : {Case{"1 cm along x", Vec3<double>(0, mgl, 0), Vec3<double>::Zero()},
+                        Case{"1 cm along y", Vec3<double>(-mgl, 0, 0), Vec3<double>::Zero()},
+                        Case{"1 cm along both", Vec3<double>(-mgl, mgl, 0), Vec3<double>::Zero()},
+                        Case{"yaw 0.005 N m", Vec3<double>(0, 0, 0.005), Vec3<double>::Zero()},
+                        Case{"all, wind 0.15 g", Vec3<double>(-mgl, mgl, 0.005),
+                             Vec3<double>(0.15 * kDiag, 0.15 * kDiag, 0)}}) {
+    const Flown h = fly(cfg, test::HoldPoint(), 20.0, 15.0, kG * c.wind_g, 1.0, false, c.torque_Nm);
+    const Flown o =
+        fly(without, test::HoldPoint(), 20.0, 15.0, kG * c.wind_g, 1.0, false, c.torque_Nm);
+    const Vec3<double> d_true(c.torque_Nm(0) / cfg.quad.Ixx_kgm2,
+                              c.torque_Nm(1) / cfg.quad.Iyy_kgm2,
+                              c.torque_Nm(2) / cfg.quad.Izz_kgm2);  // Eqs. (10)-(12)
+    if (print()) {
+      std::printf(
+          "| flight, torque %s | %.4f mm, attitude %.4f mrad, yaw %.4f mrad | without the "
+          "estimate %.4f mm, %.4f mrad, yaw %.4f mrad | estimate error %.2e rad/s^2 |\n",
+          c.name, 1e3 * h.offset.norm(), 1e3 * h.attitude_offset.head<2>().norm(),
+          1e3 * std::abs(h.attitude_offset(2)), 1e3 * o.offset.norm(),
+          1e3 * o.attitude_offset.head<2>().norm(), 1e3 * std::abs(o.attitude_offset(2)),
+          (h.attitude_estimate - d_true).norm());
+    }
+    EXPECT_TRUE(h.ok && !h.lost && o.ok) << c.name;
+    EXPECT_LT(h.offset.norm(), 1e-5) << c.name;
+    EXPECT_LT(h.attitude_offset.norm(), 1e-5) << c.name;
+    EXPECT_LT((h.attitude_estimate - d_true).norm(), 1e-3) << c.name;
+    // The torque does leave an offset without the estimate (the check is not vacuous).
+    EXPECT_GT(o.attitude_offset.norm(), 1e-4) << c.name;
+  }
+  // flight(typical) on typical sensor noise with the 1 cm offset along both and the wind: the
+  // mean error over the last 5 s.
+  const Cfg noisy = Cfg::flight(SensorNoise<double>::typical());
+  Cfg noisy_without = noisy;
+  noisy_without.offset_free.attitude = false;
+  const Vec3<double> tau(-mgl, mgl, 0.005), wind = 0.15 * kG * Vec3<double>(kDiag, kDiag, 0);
+  const Flown n = fly(noisy, test::HoldPoint(), 20.0, 15.0, wind, 1.0, true, tau);
+  const Flown nw = fly(noisy_without, test::HoldPoint(), 20.0, 15.0, wind, 1.0, true, tau);
+  if (print()) {
+    std::printf(
+        "| flight(typical), noisy, torque all, wind 0.15 g | %.4f mm, attitude %.4f mrad, yaw "
+        "%.4f mrad | without the estimate %.4f mm, %.4f mrad, yaw %.4f mrad |\n",
+        1e3 * n.offset.norm(), 1e3 * n.attitude_offset.head<2>().norm(),
+        1e3 * std::abs(n.attitude_offset(2)), 1e3 * nw.offset.norm(),
+        1e3 * nw.attitude_offset.head<2>().norm(), 1e3 * std::abs(nw.attitude_offset(2)));
+  }
+  ASSERT_TRUE(n.ok && nw.ok);
+  EXPECT_LT(n.offset.norm(), 0.005);
+  EXPECT_LT(n.attitude_offset.norm(), 0.5 * nw.attitude_offset.norm());
 }
 
 // A wind step of 0.15 g at t = 2 s: the estimate is within 5 % of it within 3 s of the step.

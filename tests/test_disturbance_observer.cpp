@@ -2,7 +2,8 @@
 // estimate. On the outer loop's own model (Eq. (44) with a constant disturbance) the estimate
 // follows the closed form of a first-order filter, step by step, in float, double and AutoDiff;
 // the anti-windup (freeze, bound), the gap rule, non-finite inputs, the settings' checks and
-// the Controller's wiring (the MPC's box moved, the move reported) are checked one by one.
+// the Controller's wiring (the MPC's box moved, the move reported) are checked one by one; the
+// vertical and attitude parts the same way.
 // The closed-loop flights are in test_closed_loop_offset_free.cpp.
 #include "smcmpc/disturbance_observer.hpp"
 
@@ -14,6 +15,8 @@
 #include "alloc_counter.hpp"
 #include "flight_paths.hpp"
 #include "smcmpc/controller.hpp"
+#include "smcmpc/disturbance.hpp"
+#include "smcmpc/dynamics.hpp"
 #include "test_support.hpp"
 
 namespace smcmpc {
@@ -124,6 +127,52 @@ TYPED_TEST(DisturbanceObserverTest, TheVerticalEstimateFollowsAStepAndIsBounded)
   EXPECT_EQ(value_of(obs.estimate_z_m_s2()), value_of(lo));
   obs.reset();
   EXPECT_EQ(value_of(obs.estimate_z_m_s2()), 0.0);
+}
+
+// The attitude part on Eqs. (10)-(12) with a constant torque disturbance d per axis (the rates
+// integrated exactly over each step from the model's mean acceleration plus d): the estimate is
+// the closed form d (1 - (1 - a)^n) per axis, whatever the model's acceleration does; frozen,
+// it holds; a NaN keeps it; beyond its bound it stops there; reset() forgets it.
+TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded) {
+  using S = TypeParam;
+  OffsetFreeSettings<S> set;
+  set.enabled = true;
+  DisturbanceObserver<S> obs(set);
+  const double dt = 0.01, alpha = dt / 0.5;
+  const Vec3<S> d(S(9.3), S(-4.0), S(0.7));       // [rad/s^2]
+  const Vec3<S> bound(S(50.0), S(50.0), S(5.0));  // [rad/s^2]
+  Vec3<S> rates(S(0.1), S(-0.2), S(0.05));
+  ASSERT_EQ(obs.update_attitude(S(0), rates, Vec3<S>::Zero(), bound, S(dt), false), Status::kOk);
+  const double tol = std::is_same<S, float>::value ? 2e-3 : 1e-11;
+  for (int k = 1; k <= 200; ++k) {
+    const Vec3<S> model(S(3.0 * std::sin(0.3 * k)), S(-2.0 * std::cos(0.1 * k)), S(0.5));
+    rates += S(dt) * (model + d);
+    ASSERT_EQ(obs.update_attitude(S(k * dt), rates, model, bound, S(dt), false), Status::kOk);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_NEAR(value_of(obs.estimate_attitude_rad_s2()(i)),
+                  value_of(d(i)) * (1.0 - std::pow(1.0 - alpha, k)), tol * 10.0)
+          << k << " axis " << i;
+    }
+  }
+  const Vec3<S> held = obs.estimate_attitude_rad_s2();
+  rates(0) += S(5.0);  // a jump while a rotor is at a limit: not read
+  ASSERT_EQ(obs.update_attitude(S(201 * dt), rates, Vec3<S>::Zero(), bound, S(dt), true),
+            Status::kOk);
+  EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(0)), value_of(held(0)));
+  Vec3<S> bad = rates;
+  bad(1) = S(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(obs.update_attitude(S(202 * dt), bad, Vec3<S>::Zero(), bound, S(dt), false),
+            Status::kNonFiniteInput);
+  EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(1)), value_of(held(1)));
+  // A yaw torque beyond the bound: the estimate stops at it.
+  for (int k = 203; k <= 1500; ++k) {
+    rates(2) += S(dt * 40.0);
+    (void)obs.update_attitude(S(k * dt), rates, Vec3<S>::Zero(), bound, S(dt), false);
+    ASSERT_LE(value_of(obs.estimate_attitude_rad_s2()(2)), value_of(bound(2)));
+  }
+  EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(2)), value_of(bound(2)));
+  obs.reset();
+  EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2().norm()), 0.0);
 }
 
 // AutoDiff: the derivative of the estimate with respect to the disturbance is that of the
@@ -323,6 +372,55 @@ TEST(OffsetFreeController, EstimatesLeansIntoAndCancelsTheDisturbance) {
   // reset() forgets the estimate.
   c_on.reset();
   EXPECT_EQ(c_on.hold().disturbance_m_s2(0), 0.0);
+}
+
+// The Controller's wiring of the attitude estimate, on the library's own plant (QuadDynamics,
+// RK4 at 1 ms) with a constant roll and pitch torque: the estimate is the torque over the
+// inertia (Eqs. (10)-(12)), bounded by the torque the rotors give from hover, and the attitude
+// and position hold with no offset; with offset_free.attitude off nothing is estimated and the
+// attitude holds an offset. reset() forgets it.
+TEST(OffsetFreeController, EstimatesAndCancelsATorque) {
+  using namespace state_index;
+  auto on = ControllerConfig<double>::digital();
+  on.offset_free.enabled = true;
+  auto off = on;
+  off.offset_free.attitude = false;
+  const Vec3<double> tau(0.05, -0.03, 0.002);  // [N m]
+  const QuadDynamics<double> plant(on.quad);
+  const ConstantDisturbance<double> push(Vec3<double>::Zero(), tau);
+  const test::HoldPoint target;
+  auto fly = [&](const ControllerConfig<double>& cfg, State<double>& x) {
+    Controller<double> c(cfg);
+    x = State<double>::Zero();
+    x(kZ) = 1.0;
+    ControllerOutput<double> out;
+    const double T = 1e-3;
+    for (int k = 0; k < 10000; ++k) {
+      (void)c.step(k * T, x, target, out);
+      const DisturbanceAccel<double> d =
+          disturbance_accel(on.quad, Vec3<double>(Vec3<double>::Zero()), tau);
+      const Vec4<double> w = c.mixer().wrench(out.omega_rad_s);
+      const double Om = Mixer<double>::gyro_omega(out.omega_rad_s);
+      auto f = [&](const State<double>& s) { return plant.derivative_wrench(s, w, Om, d); };
+      const State<double> k1 = f(x), k2 = f(x + 0.5 * T * k1), k3 = f(x + 0.5 * T * k2),
+                          k4 = f(x + T * k3);
+      x += T / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    return out;
+  };
+  State<double> x_on, x_off;
+  const ControllerOutput<double> o_on = fly(on, x_on), o_off = fly(off, x_off);
+  const Vec3<double> d(tau(0) / on.quad.Ixx_kgm2, tau(1) / on.quad.Iyy_kgm2,
+                       tau(2) / on.quad.Izz_kgm2);
+  EXPECT_LT((o_on.disturbance_attitude_rad_s2 - d).norm(), 1e-3 * d.norm())
+      << o_on.disturbance_attitude_rad_s2.transpose();
+  EXPECT_EQ(o_off.disturbance_attitude_rad_s2.norm(), 0.0);
+  EXPECT_LT(std::abs(x_on(kPhi) - o_on.phi_r), 1e-6);
+  EXPECT_LT(std::abs(x_on(kTheta) - o_on.theta_r), 1e-6);
+  EXPECT_LT(std::abs(x_on(kPsi)), 1e-6);
+  EXPECT_LT(std::abs(x_on(kZ) - 1.0), 1e-5);
+  EXPECT_LT(x_on.head<2>().norm(), 1e-5);
+  EXPECT_GT(std::abs(x_off(kPsi)), 1e-4);  // the yaw offset without it
 }
 
 }  // namespace

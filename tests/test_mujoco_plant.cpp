@@ -613,6 +613,50 @@ TEST(MujocoPlant, ClosedLoopMatchesOurPlantWithin5Percent) {
   }
 }
 
+// A centre of mass 1 cm off where the controller's airframe has it, along x and y (the
+// weight's moment about the rotors' centre, a torque the laws do not know of), on MuJoCo's
+// rigid body: flight() designed for the model as written, flown on the model with its
+// <inertial pos> moved. Offset-free attitude (offset_free.attitude) holds the point; without it
+// the sampled band holds the torque with an attitude offset that the position carries.
+TEST(MujocoPlant, ACentreOfMassOffsetLeavesNoOffsetWithTheAttitudeEstimate) {
+  const Vec3<double> c(0, 0, 1);
+  const StepTrajectory hover(c, c, 1e9);
+  State<double> x0 = State<double>::Zero();
+  x0(2) = 1.0;
+  const NoDisturbance<double> none;
+  struct Model {
+    const char* name;
+    const char* from;
+    const char* to;
+  };
+  for (const Model& m : {Model{"paper", "<inertial pos=\"0 0 0\"", "<inertial pos=\"0.01 0.01 0\""},
+                         Model{"x_1300g_unequal", "<inertial pos=\"0 0 -0.065\"",
+                               "<inertial pos=\"0.01 0.01 -0.065\""}}) {
+    const std::string xml = read_text(model_path(m.name));
+    const Airframe<double> af = MujocoPlant::from_xml_string(xml).airframe();
+    MujocoPlant moved = MujocoPlant::from_xml_string(edit(xml, m.from, m.to));
+    const ControllerConfig<double> on = ControllerConfig<double>::flight(af);
+    ControllerConfig<double> off = on;
+    off.offset_free.attitude = false;
+    // The mean position error over the last 5 s of a 20 s hover [m].
+    auto offset = [&](const ControllerConfig<double>& cfg) {
+      const Flown f = fly_mujoco(moved, cfg, hover, none, x0, 20.0);
+      EXPECT_TRUE(f.ok) << m.name;
+      Vec3<double> mean = Vec3<double>::Zero();
+      const std::size_t from = f.positions.size() * 3 / 4;
+      for (std::size_t i = from; i < f.positions.size(); ++i) mean += f.positions[i] - c;
+      return Vec3<double>(mean / double(f.positions.size() - from));
+    };
+    const Vec3<double> e_on = offset(on), e_off = offset(off);
+    std::printf(
+        "| %s, centre of mass (1, 1) cm off | offset %.4f mm (altitude %.4f) | without "
+        "the attitude estimate %.4f mm |\n",
+        m.name, 1e3 * e_on.norm(), 1e3 * std::abs(e_on(2)), 1e3 * e_off.norm());
+    EXPECT_LT(e_on.norm(), 1e-4) << m.name;
+    EXPECT_GT(e_off.norm(), 5.0 * e_on.norm()) << m.name;
+  }
+}
+
 TEST(MujocoPlant, TheHarnessLoopOnMujocoGivesTheUsersLoopsFlightAndTheHarnessStatistics) {
   // mujoco::simulate() (the harness's tick order, statistics and TickRecords on a MujocoPlant)
   // flies the user's loop of fly_mujoco() above, and its IAE (ERRATA E13) and RMS are within 5 %

@@ -30,6 +30,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include "smcmpc/attitude_reference.hpp"
@@ -99,6 +100,10 @@ struct ControllerOutput {
   /// acceleration disturbance of the latest outer step [m/s^2], cancelled in the altitude law
   /// (0 when off).
   Scalar disturbance_z_m_s2 = Scalar(0);
+  /// ControllerConfig::offset_free with offset_free.attitude: the estimated torque disturbance
+  /// over the inertia (d_phi, d_theta, d_psi of Eqs. (10)-(12)) of the latest outer step
+  /// [rad/s^2], cancelled in the attitude laws (0 when off).
+  Vec3<Scalar> disturbance_attitude_rad_s2 = Vec3<Scalar>::Zero();
   /// ControllerConfig::offset_free: the estimate was frozen at the latest outer step (a rotor
   /// was at a limit since the step before: anti-windup).
   bool disturbance_frozen = false;
@@ -160,7 +165,9 @@ struct OuterHold {
   /// ControllerOutput::disturbance_m_s2 and disturbance_frozen (offset_free only).
   Vec2<Scalar> disturbance_m_s2 = Vec2<Scalar>::Zero();
   Scalar disturbance_z_m_s2 = Scalar(0);  ///< ControllerOutput::disturbance_z_m_s2
-  bool disturbance_frozen = false;        ///< ControllerOutput::disturbance_frozen
+  /// ControllerOutput::disturbance_attitude_rad_s2.
+  Vec3<Scalar> disturbance_attitude_rad_s2 = Vec3<Scalar>::Zero();
+  bool disturbance_frozen = false;  ///< ControllerOutput::disturbance_frozen
 };
 /// @var OuterHold::phi_r
 /// Held roll reference [rad].
@@ -193,6 +200,7 @@ class Controller {
     // ticks, so 0.2 s at 1 kHz is 200 ticks, reported on the 201st).
     attitude_hold_ticks_ = hold_ticks(config_.loss_of_control.attitude_hold_s);
     position_hold_ticks_ = hold_ticks(config_.loss_of_control.position_hold_s);
+    attitude_bound_ = torque_bound();
     reset();
   }
 
@@ -323,6 +331,10 @@ class Controller {
     thrust_vert_sum_ = Scalar(0);
     n_z_last_ = Scalar(1);
     thrust_accel_ticks_ = 0;
+    att_accel_sum_.setZero();
+    rates_last_.setZero();
+    torque_accel_last_.setZero();
+    momentum_last_ = Scalar(0);
     accel_model_ = accel_now_ = vert_accel_ = config_.quad.g_m_s2;
     mpc_.reset();
     mpc_.clear_input_bounds();
@@ -388,6 +400,12 @@ class Controller {
     const Status si = inner(t_s, xm, src, out);
     if ((out.saturated_low | out.saturated_high) != 0) rotor_limited_ = true;
     thrust_last_N_ = out.wrench_achieved(3);
+    if (config_.offset_free.enabled && config_.offset_free.attitude) {
+      const QuadParams<Scalar>& q = config_.quad;
+      torque_accel_last_ << out.wrench_achieved(0) / q.Ixx_kgm2,
+          out.wrench_achieved(1) / q.Iyy_kgm2, out.wrench_achieved(2) / q.Izz_kgm2;
+      momentum_last_ = mixer_.rotor_momentum_Nms(out.omega_rad_s);
+    }
     out.outer_updated = due;
     out.qp_iterations = due ? hold_.qp_iterations : 0;
     out.outer_status = so;
@@ -547,6 +565,10 @@ class Controller {
     ref.z_dot = r.z_dot_m_s;
     // offset_free.altitude: the estimated vertical disturbance cancelled (Eq. (29)).
     ref.z_ddot = r.z_ddot_m_s2 - hold_.disturbance_z_m_s2;
+    // offset_free.attitude: the estimated torque disturbances cancelled (Eqs. (22), (27), (28)).
+    ref.phi_ddot -= hold_.disturbance_attitude_rad_s2(0);
+    ref.theta_ddot -= hold_.disturbance_attitude_rad_s2(1);
+    ref.psi_ddot -= hold_.disturbance_attitude_rad_s2(2);
     SmcOutput<Scalar> so;
     out.smc_status = smc_.step(x, ref, so);  // Eqs. (20)-(35)
     MixerOutput<Scalar> mo;
@@ -570,6 +592,7 @@ class Controller {
     out.u_bound = hold_.u_bound;
     out.disturbance_m_s2 = hold_.disturbance_m_s2;
     out.disturbance_z_m_s2 = hold_.disturbance_z_m_s2;
+    out.disturbance_attitude_rad_s2 = hold_.disturbance_attitude_rad_s2;
     out.disturbance_frozen = hold_.disturbance_frozen;
     out.outer_updated = false;
     out.qp_iterations = 0;
@@ -633,14 +656,60 @@ class Controller {
     using std::cos;
     const Vec2<Scalar> u_att = virtual_control(x(kPhi), x(kTheta), x(kPsi));  // Eqs. (38)-(39)
     const Scalar n_z = cos(x(kPhi)) * cos(x(kTheta));                         // Eq. (29)
+    const Vec3<Scalar> rates(x(kPhid), x(kThetad), x(kPsid));
     if (tick_ > 1) {
       const Scalar k = Scalar(0.5) * thrust_last_N_ / config_.quad.mass_kg;
       thrust_accel_sum_ += (u_att + u_attitude_last_) * k;
       thrust_vert_sum_ += (n_z + n_z_last_) * k;
+      if (config_.offset_free.attitude) {
+        att_accel_sum_ +=
+            Scalar(0.5) * (coupling(rates) + coupling(rates_last_)) + torque_accel_last_;
+      }
       ++thrust_accel_ticks_;
     }
     u_attitude_last_ = u_att;
     n_z_last_ = n_z;
+    rates_last_ = rates;
+  }
+
+  /// offset_free.attitude: the angular accelerations of Eqs. (10)-(12) that are not the
+  /// torques' at Euler-angle rates `r` [rad/s], with the rotor momentum J_r Omega of the last
+  /// tick [rad/s^2].
+  Vec3<Scalar> coupling(const Vec3<Scalar>& r) const noexcept {
+    const QuadParams<Scalar>& q = config_.quad;
+    const Scalar I1 = (q.Iyy_kgm2 - q.Izz_kgm2) / q.Ixx_kgm2;                   // Eq. (21)
+    const Scalar I2 = (q.Izz_kgm2 - q.Ixx_kgm2) / q.Iyy_kgm2;                   // Eq. (30)
+    const Scalar I3 = (q.Ixx_kgm2 - q.Iyy_kgm2) / q.Izz_kgm2;                   // Eq. (31)
+    return Vec3<Scalar>(r(1) * r(2) * I1 - momentum_last_ / q.Ixx_kgm2 * r(1),  // Eq. (10)
+                        r(0) * r(2) * I2 + momentum_last_ / q.Iyy_kgm2 * r(0),  // Eq. (11)
+                        r(0) * r(1) * I3);                                      // Eq. (12)
+  }
+
+  /// offset_free.attitude: the estimate's bound per axis [rad/s^2]: bound_fraction of the
+  /// torque the rotors can give from hover in both directions without one leaving
+  /// [w_min^2, w_max^2] (Eq. (36)), over the inertia (construction only).
+  Vec3<Scalar> torque_bound() const noexcept {
+    const Vec4<Scalar> wsq_max = mixer_.omega_sq_max_per_rotor();
+    const Vec4<Scalar> wsq_min = mixer_.omega_sq_min_per_rotor();
+    const Vec4<Scalar> hover =
+        mixer_.M_inv() *
+        Vec4<Scalar>(Scalar(0), Scalar(0), Scalar(0), config_.quad.hover_thrust_N());  // (36)
+    const QuadParams<Scalar>& q = config_.quad;
+    const Scalar inertia[3] = {q.Ixx_kgm2, q.Iyy_kgm2, q.Izz_kgm2};
+    Vec3<Scalar> b;
+    for (int i = 0; i < 3; ++i) {
+      double t = std::numeric_limits<double>::infinity();  // [N m]
+      for (int j = 0; j < 4; ++j) {
+        const double d = value_of(mixer_.M_inv()(j, i)), h = value_of(hover(j));
+        if (d == 0.0) continue;
+        const double up = (value_of(wsq_max(j)) - h) / std::abs(d);
+        const double down = (h - value_of(wsq_min(j))) / std::abs(d);
+        t = std::min(t, std::max(0.0, std::min(up, down)));
+      }
+      if (!(t < std::numeric_limits<double>::infinity())) t = 0.0;
+      b(i) = config_.offset_free.bound_fraction * Scalar(t) / inertia[i];
+    }
+    return b;
   }
 
   /// ControllerConfig::offset_free (disturbance_observer.hpp): updates the estimate from the
@@ -684,8 +753,20 @@ class Controller {
                                       rotor_limited_);
       hold_.disturbance_z_m_s2 = observer_.estimate_z_m_s2();
     }
+    if (config_.offset_free.attitude) {
+      // The model's mean angular acceleration since the last step; none yet: the torques of
+      // the last tick at these rates.
+      const Vec3<Scalar> rates(x(kPhid), x(kThetad), x(kPsid));
+      const Vec3<Scalar> model = thrust_accel_ticks_ > 0
+                                     ? Vec3<Scalar>(att_accel_sum_ / Scalar(thrust_accel_ticks_))
+                                     : Vec3<Scalar>(coupling(rates) + torque_accel_last_);
+      (void)observer_.update_attitude(t_s, rates, model, attitude_bound_, config_.mpc.dt_s,
+                                      rotor_limited_);
+      hold_.disturbance_attitude_rad_s2 = observer_.estimate_attitude_rad_s2();
+    }
     thrust_accel_sum_.setZero();
     thrust_vert_sum_ = Scalar(0);
+    att_accel_sum_.setZero();
     thrust_accel_ticks_ = 0;
     (void)observer_.update(t_s, Vec2<Scalar>(xi(1), xi(3)), a_thrust, accel_now_, lo, hi,
                            config_.mpc.dt_s, rotor_limited_);
@@ -764,7 +845,14 @@ class Controller {
   Scalar accel_model_ = Scalar(1), accel_now_ = Scalar(1);
   /// offset_free: the plan's box at the latest outer step (offset_free_bounds).
   Vec2<Scalar> plan_lo_ = Vec2<Scalar>::Zero(), plan_hi_ = Vec2<Scalar>::Zero();
-  Scalar vert_accel_ = Scalar(1);         ///< offset_free: the thrust's vertical acceleration then
+  Scalar vert_accel_ = Scalar(1);  ///< offset_free: the thrust's vertical acceleration then
+  /// offset_free.attitude: the sum of the ticks' model angular accelerations since the last
+  /// outer step (Eqs. (10)-(12) without a disturbance) [rad/s^2], the last tick's Euler-angle
+  /// rates [rad/s], its achieved torques over the inertias [rad/s^2] and its rotor momentum
+  /// J_r Omega [N m s], and the estimate's bound (torque_bound) [rad/s^2].
+  Vec3<Scalar> att_accel_sum_ = Vec3<Scalar>::Zero(), rates_last_ = Vec3<Scalar>::Zero();
+  Vec3<Scalar> torque_accel_last_ = Vec3<Scalar>::Zero(), attitude_bound_ = Vec3<Scalar>::Zero();
+  Scalar momentum_last_ = Scalar(0);
   std::int64_t attitude_lost_ticks_ = 0;  ///< loss_of_control: ticks the attitude criterion held
   std::int64_t position_lost_ticks_ = 0;  ///< loss_of_control: ticks the position criterion held
   std::int64_t attitude_hold_ticks_ = 0;  ///< attitude_hold_s in whole ticks

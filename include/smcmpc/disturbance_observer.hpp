@@ -70,6 +70,11 @@ struct OffsetFreeSettings {
   /// Also a vertical estimate, cancelled in the altitude law's reference acceleration
   /// (Eq. (29)): no altitude offset from a payload or a thrust coefficient that is off.
   bool altitude = true;
+  /// Also a torque estimate per axis (roll, pitch, yaw) in angular acceleration, cancelled in
+  /// the attitude laws' reference accelerations (Eqs. (22), (27), (28)): no attitude offset,
+  /// and so no position offset, from a centre of mass off the rotors' centre, a rotor that
+  /// gives less thrust than its neighbours, or a drag-torque coefficient that is off.
+  bool attitude = true;
 
   /// Every invalid field, named `<prefix>.<field>`. Empty when valid.
   ConfigIssues check(const std::string& prefix = "offset_free") const {
@@ -101,6 +106,8 @@ class DisturbanceObserver {
     has_sample_ = false;
     estimate_z_ = Scalar(0);
     has_sample_z_ = false;
+    estimate_att_.setZero();
+    has_sample_att_ = false;
     frozen_ = false;
   }
 
@@ -179,6 +186,55 @@ class DisturbanceObserver {
     return Status::kOk;
   }
 
+  /// The attitude part (OffsetFreeSettings::attitude), once per outer step like update(): the
+  /// measured Euler-angle rates (phi_dot, theta_dot, psi_dot) [rad/s], the model's mean angular
+  /// acceleration over the step without a disturbance, `model_accel_rad_s2` (Eqs. (10)-(12)
+  /// with the torques the mixer gave: the Controller sums it tick by tick), the bound of the
+  /// estimate per axis [rad/s^2] (what the rotors can give about hover), the model step dt_s [s]
+  /// and `freeze` (a rotor at a limit since the last step). The estimate is the first-order
+  /// filter of
+  ///   d_k = (rates(k) - rates(k-1)) / (t_k - t_k-1) - model_accel,
+  /// the torque disturbance over the inertia (d_phi, d_theta, d_psi of Eqs. (10)-(12)), with the
+  /// time constant of the horizontal one; a gap restarts the difference, non-finite inputs keep
+  /// the estimate. Rate noise of sigma reaches it as about sigma / time_constant_s (the
+  /// difference telescopes in the filter): 0.02 rad/s^2 for 0.01 rad/s, against 9.3 rad/s^2
+  /// for a 1 cm centre-of-mass offset on the paper's airframe.
+  Status update_attitude(const Scalar& t_s, const Vec3<Scalar>& rates_rad_s,
+                         const Vec3<Scalar>& model_accel_rad_s2, const Vec3<Scalar>& bound_rad_s2,
+                         const Scalar& dt_s, bool freeze) noexcept {
+    if (!is_finite(t_s) || !all_finite(rates_rad_s) || !all_finite(model_accel_rad_s2) ||
+        !all_finite(bound_rad_s2) || !is_finite(dt_s)) {
+      return Status::kNonFiniteInput;
+    }
+    const Scalar gap = t_s - t_last_att_;
+    const bool usable =
+        has_sample_att_ && value_of(gap) > 0.0 && value_of(gap) <= 2.0 * value_of(dt_s);
+    if (usable && !freeze) {
+      Scalar a = gap / settings_.time_constant_s;
+      if (value_of(a) > 1.0) a = Scalar(1);
+      for (int i = 0; i < 3; ++i) {
+        // Eqs. (10)-(12) solved for d [rad/s^2]
+        const Scalar implied = (rates_rad_s(i) - rates_last_(i)) / gap - model_accel_rad_s2(i);
+        estimate_att_(i) += a * (implied - estimate_att_(i));
+      }
+    }
+    for (int i = 0; i < 3; ++i) {  // anti-windup: what the rotors can give
+      if (value_of(estimate_att_(i)) > value_of(bound_rad_s2(i)))
+        estimate_att_(i) = bound_rad_s2(i);
+      if (value_of(estimate_att_(i)) < -value_of(bound_rad_s2(i))) {
+        estimate_att_(i) = -bound_rad_s2(i);
+      }
+    }
+    t_last_att_ = t_s;
+    rates_last_ = rates_rad_s;
+    has_sample_att_ = true;
+    return Status::kOk;
+  }
+
+  /// The attitude estimate (d_phi, d_theta, d_psi) [rad/s^2] (update_attitude; 0 when it is
+  /// not used).
+  const Vec3<Scalar>& estimate_attitude_rad_s2() const noexcept { return estimate_att_; }
+
   /// The vertical estimate [m/s^2] (update_vertical; 0 when it is not used).
   const Scalar& estimate_z_m_s2() const noexcept { return estimate_z_; }
 
@@ -203,6 +259,10 @@ class DisturbanceObserver {
   Scalar z_dot_last_ = Scalar(0);
   Scalar t_last_z_ = Scalar(0);
   bool has_sample_z_ = false;
+  Vec3<Scalar> estimate_att_ = Vec3<Scalar>::Zero();  ///< the attitude estimate [rad/s^2]
+  Vec3<Scalar> rates_last_ = Vec3<Scalar>::Zero();
+  Scalar t_last_att_ = Scalar(0);
+  bool has_sample_att_ = false;
 };
 
 }  // namespace smcmpc

@@ -67,6 +67,10 @@ std::vector<std::string> csv_columns() {
           "tilt_bound",
           "dhat_x",
           "dhat_y",
+          "dhat_z",
+          "dhat_phi",
+          "dhat_theta",
+          "dhat_psi",
           "status"};
 }
 
@@ -96,6 +100,8 @@ void tick_values(const TickRecord& r, double (&v)[kLogColumns]) {
   v[n++] = r.ctrl.tilt_bound_rad;
   v[n++] = r.ctrl.disturbance_m_s2(0);  // offset_free's estimate [m/s^2] (0 when off)
   v[n++] = r.ctrl.disturbance_m_s2(1);
+  v[n++] = r.ctrl.disturbance_z_m_s2;  // offset_free.altitude's [m/s^2]
+  for (int i = 0; i < 3; ++i) v[n++] = r.ctrl.disturbance_attitude_rad_s2(i);  // [rad/s^2]
   v[n++] = static_cast<double>(static_cast<int>(r.status));
 }
 
@@ -204,6 +210,10 @@ nlohmann::json summary_json(const RunInfo& info, const RunResult& r) {
       {"envelope_limited_fraction", s.envelope_limited_fraction},
       {"mixer_desaturated_fraction", s.mixer_desaturated_fraction},
       {"disturbance_final_m_s2", {s.disturbance_final_m_s2[0], s.disturbance_final_m_s2[1]}},
+      {"disturbance_final_z_m_s2", s.disturbance_final_z_m_s2},
+      {"disturbance_final_attitude_rad_s2",
+       {s.disturbance_final_attitude_rad_s2[0], s.disturbance_final_attitude_rad_s2[1],
+        s.disturbance_final_attitude_rad_s2[2]}},
       {"disturbance_frozen_fraction", s.disturbance_frozen_fraction},
       {"integrator_steps", s.integrator.steps},
       {"integrator_restarts", s.integrator.restarts},

@@ -22,7 +22,7 @@ namespace smcmpc::sim {
 std::vector<std::string> csv_columns();
 
 /// Number of columns of a log row (csv_columns().size()).
-inline constexpr int kLogColumns = 56;
+inline constexpr int kLogColumns = 60;
 /// Index of the first of the integer columns (sat_low, sat_high, mpc_updated, qp_iter,
 /// envelope_limited, mixer_desaturated) and their number.
 inline constexpr int kLogFirstIntegerColumn = 40;

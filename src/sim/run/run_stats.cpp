@@ -37,6 +37,8 @@ void RunStatsAccumulator::tick(double t, const StateD& x, const TrajectoryPoint<
   }
   disturbance_[0] = out.disturbance_m_s2(0);
   disturbance_[1] = out.disturbance_m_s2(1);
+  disturbance_z_ = out.disturbance_z_m_s2;
+  for (int i = 0; i < 3; ++i) disturbance_attitude_[i] = out.disturbance_attitude_rad_s2(i);
   if ((out.saturated_low | out.saturated_high) != 0) ++saturated_;
   if (out.mixer_desaturated) ++desat_ticks_;
 
@@ -97,6 +99,8 @@ void RunStatsAccumulator::finish(RunStats& st, Iae& iae) {
       mpc_steps_ > 0 ? double(frozen_steps_) / double(mpc_steps_) : 0.0;
   st.disturbance_final_m_s2[0] = disturbance_[0];
   st.disturbance_final_m_s2[1] = disturbance_[1];
+  st.disturbance_final_z_m_s2 = disturbance_z_;
+  for (int i = 0; i < 3; ++i) st.disturbance_final_attitude_rad_s2[i] = disturbance_attitude_[i];
   if (!deltas_.empty()) {
     st.rotor_delta_mean_rad_s = delta_sum_ / double(deltas_.size());
     // The nearest-rank 99th percentile: the ceil(99 n / 100)-th smallest sample.

@@ -61,6 +61,11 @@ struct RunStats {
   /// The offset-free loop's disturbance estimate at the last tick, x and y [m/s^2]
   /// (ControllerOutput::disturbance_m_s2; 0 when controller.offset_free is off).
   double disturbance_final_m_s2[2] = {0.0, 0.0};
+  /// The vertical estimate at the last tick [m/s^2] (ControllerOutput::disturbance_z_m_s2).
+  double disturbance_final_z_m_s2 = 0.0;
+  /// The attitude estimate at the last tick, roll, pitch, yaw [rad/s^2]
+  /// (ControllerOutput::disturbance_attitude_rad_s2).
+  double disturbance_final_attitude_rad_s2[3] = {0.0, 0.0, 0.0};
   /// Outer steps whose disturbance estimate was frozen (anti-windup), over outer steps.
   double disturbance_frozen_fraction = 0.0;
   double sim_time_s = 0.0;   ///< simulated time reached [s]
@@ -105,6 +110,8 @@ class RunStatsAccumulator {
   long saturated_ = 0, non_ok_ = 0, limit_ticks_ = 0, envelope_steps_ = 0, desat_ticks_ = 0;
   long frozen_steps_ = 0;
   double disturbance_[2] = {0.0, 0.0};
+  double disturbance_z_ = 0.0;
+  double disturbance_attitude_[3] = {0.0, 0.0, 0.0};
   Status first_non_ok_ = Status::kOk, worst_ = Status::kOk;
   double first_non_ok_t_ = -1.0, worst_t_ = -1.0;
   double err_sq_sum_ = 0.0, err_max_ = 0.0;
