@@ -44,6 +44,8 @@ class Recorder final : public sim::TickObserver {
       attitude_mean += Vec3<double>(r.x(state_index::kPhi) - r.ctrl.phi_r,
                                     r.x(state_index::kTheta) - r.ctrl.theta_r,
                                     r.x(state_index::kPsi) - r.ctrl.psi_r);
+      estimate_sum += r.ctrl.disturbance_attitude_rad_s2;
+      estimate_sq += r.ctrl.disturbance_attitude_rad_s2.cwiseAbs2();
       ++n;
     }
     attitude_estimate = r.ctrl.disturbance_attitude_rad_s2;
@@ -61,6 +63,12 @@ class Recorder final : public sim::TickObserver {
   Vec3<double> attitude_offset() const {
     return n > 0 ? Vec3<double>(attitude_mean / double(n)) : attitude_mean;
   }
+  /// The attitude estimate's standard deviation per axis over [from, end] [rad/s^2].
+  Vec3<double> attitude_estimate_sd() const {
+    if (n < 2) return Vec3<double>::Zero();
+    const Vec3<double> m = estimate_sum / double(n);
+    return (estimate_sq / double(n) - m.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+  }
   /// The first time from which the x estimate stays within `tol` of `value` [s].
   double settled_s(double value, double tol) const {
     double since = -1.0;
@@ -75,6 +83,7 @@ class Recorder final : public sim::TickObserver {
   Vec3<double> mean = Vec3<double>::Zero(), attitude_mean = Vec3<double>::Zero();
   /// The last tick's attitude estimate (ControllerOutput::disturbance_attitude_rad_s2).
   Vec3<double> attitude_estimate = Vec3<double>::Zero();
+  Vec3<double> estimate_sum = Vec3<double>::Zero(), estimate_sq = Vec3<double>::Zero();
   double sq = 0.0, min_x = 1e9, last_outside_s = -1.0;
   long n = 0;
   std::vector<double> dhat_x, t;

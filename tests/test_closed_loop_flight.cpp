@@ -67,8 +67,9 @@ class IssueEight final : public Trajectory<double> {
 struct Flown {
   bool ok = false, lost = false;
   Vec3<double> offset = Vec3<double>::Zero();
-  Vec3<double> attitude_offset = Vec3<double>::Zero();    ///< [rad]
-  Vec3<double> attitude_estimate = Vec3<double>::Zero();  ///< at the end [rad/s^2]
+  Vec3<double> attitude_offset = Vec3<double>::Zero();       ///< [rad]
+  Vec3<double> attitude_estimate = Vec3<double>::Zero();     ///< at the end [rad/s^2]
+  Vec3<double> attitude_estimate_sd = Vec3<double>::Zero();  ///< from from_s [rad/s^2]
   double rms = 0.0, limit_fraction = 0.0, dw_mean = 0.0;
 };
 
@@ -100,6 +101,7 @@ Flown fly(const Cfg& cfg, const Trajectory<double>& path, double duration_s, dou
                rec.offset(),
                rec.attitude_offset(),
                rec.attitude_estimate,
+               rec.attitude_estimate_sd(),
                rec.rms(),
                r.stats.rotor_limit_fraction,
                r.stats.rotor_delta_mean_rad_s};
@@ -200,7 +202,8 @@ TEST(ClosedLoopFlight, OwnLoopHoversInWindAndWithAPayload) {
 // (the weight's moment, m g 1 cm), a yaw torque of 0.005 N m (a rotor's drag coefficient 10 %
 // off), and all of them in 0.15 g of wind. With offset_free.attitude the estimate cancels it in
 // the attitude laws: no attitude offset, and so no position offset. Without it the sampled
-// band holds the torque with a surface offset: 1.2 mrad and 0.9 mm for the 1 cm offset.
+// band holds the torque with a surface offset: 1.2 mrad and 0.9 mm for the 1 cm offset. The
+// hovers are 30 s (the estimate's time constant is 2 s), the offset the mean over the last 5 s.
 TEST(ClosedLoopFlight, HoversWithATorqueWithoutAnOffset) {
   const Cfg cfg = Cfg::flight();
   Cfg without = cfg;
@@ -216,9 +219,9 @@ TEST(ClosedLoopFlight, HoversWithATorqueWithoutAnOffset) {
                         Case{"yaw 0.005 N m", Vec3<double>(0, 0, 0.005), Vec3<double>::Zero()},
                         Case{"all, wind 0.15 g", Vec3<double>(-mgl, mgl, 0.005),
                              Vec3<double>(0.15 * kDiag, 0.15 * kDiag, 0)}}) {
-    const Flown h = fly(cfg, test::HoldPoint(), 20.0, 15.0, kG * c.wind_g, 1.0, false, c.torque_Nm);
+    const Flown h = fly(cfg, test::HoldPoint(), 30.0, 25.0, kG * c.wind_g, 1.0, false, c.torque_Nm);
     const Flown o =
-        fly(without, test::HoldPoint(), 20.0, 15.0, kG * c.wind_g, 1.0, false, c.torque_Nm);
+        fly(without, test::HoldPoint(), 30.0, 25.0, kG * c.wind_g, 1.0, false, c.torque_Nm);
     const Vec3<double> d_true(c.torque_Nm(0) / cfg.quad.Ixx_kgm2,
                               c.torque_Nm(1) / cfg.quad.Iyy_kgm2,
                               c.torque_Nm(2) / cfg.quad.Izz_kgm2);  // Eqs. (10)-(12)
@@ -239,24 +242,29 @@ TEST(ClosedLoopFlight, HoversWithATorqueWithoutAnOffset) {
     EXPECT_GT(o.attitude_offset.norm(), 1e-4) << c.name;
   }
   // flight(typical) on typical sensor noise with the 1 cm offset along both and the wind: the
-  // mean error over the last 5 s.
+  // mean error over the last 5 s (23.8 mm without the estimate: the noise design's wider band
+  // holds the torque 32 mrad off), and the estimate's scatter well below the torque.
   const Cfg noisy = Cfg::flight(SensorNoise<double>::typical());
   Cfg noisy_without = noisy;
   noisy_without.offset_free.attitude = false;
   const Vec3<double> tau(-mgl, mgl, 0.005), wind = 0.15 * kG * Vec3<double>(kDiag, kDiag, 0);
-  const Flown n = fly(noisy, test::HoldPoint(), 20.0, 15.0, wind, 1.0, true, tau);
-  const Flown nw = fly(noisy_without, test::HoldPoint(), 20.0, 15.0, wind, 1.0, true, tau);
+  const Flown n = fly(noisy, test::HoldPoint(), 30.0, 25.0, wind, 1.0, true, tau);
+  const Flown nw = fly(noisy_without, test::HoldPoint(), 30.0, 25.0, wind, 1.0, true, tau);
   if (print()) {
     std::printf(
         "| flight(typical), noisy, torque all, wind 0.15 g | %.4f mm, attitude %.4f mrad, yaw "
-        "%.4f mrad | without the estimate %.4f mm, %.4f mrad, yaw %.4f mrad |\n",
+        "%.4f mrad | without the estimate %.4f mm, %.4f mrad, yaw %.4f mrad | estimate sd %.3f "
+        "%.3f %.3f rad/s^2 of %.2f %.2f %.2f |\n",
         1e3 * n.offset.norm(), 1e3 * n.attitude_offset.head<2>().norm(),
         1e3 * std::abs(n.attitude_offset(2)), 1e3 * nw.offset.norm(),
-        1e3 * nw.attitude_offset.head<2>().norm(), 1e3 * std::abs(nw.attitude_offset(2)));
+        1e3 * nw.attitude_offset.head<2>().norm(), 1e3 * std::abs(nw.attitude_offset(2)),
+        n.attitude_estimate_sd(0), n.attitude_estimate_sd(1), n.attitude_estimate_sd(2),
+        tau(0) / noisy.quad.Ixx_kgm2, tau(1) / noisy.quad.Iyy_kgm2, tau(2) / noisy.quad.Izz_kgm2);
   }
   ASSERT_TRUE(n.ok && nw.ok);
   EXPECT_LT(n.offset.norm(), 0.005);
   EXPECT_LT(n.attitude_offset.norm(), 0.5 * nw.attitude_offset.norm());
+  EXPECT_LT(n.attitude_estimate_sd(0), 0.05 * std::abs(tau(0) / noisy.quad.Ixx_kgm2));
 }
 
 // A wind step of 0.15 g at t = 2 s: the estimate is within 5 % of it within 3 s of the step.

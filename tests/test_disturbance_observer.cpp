@@ -137,14 +137,15 @@ TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded)
   using S = TypeParam;
   OffsetFreeSettings<S> set;
   set.enabled = true;
+  set.attitude_time_constant_s = S(2);
   DisturbanceObserver<S> obs(set);
-  const double dt = 0.01, alpha = dt / 0.5;
+  const double dt = 0.01, alpha = dt / 2.0;
   const Vec3<S> d(S(9.3), S(-4.0), S(0.7));       // [rad/s^2]
   const Vec3<S> bound(S(50.0), S(50.0), S(5.0));  // [rad/s^2]
   Vec3<S> rates(S(0.1), S(-0.2), S(0.05));
   ASSERT_EQ(obs.update_attitude(S(0), rates, Vec3<S>::Zero(), bound, S(dt), false), Status::kOk);
   const double tol = std::is_same<S, float>::value ? 2e-3 : 1e-11;
-  for (int k = 1; k <= 200; ++k) {
+  for (int k = 1; k <= 800; ++k) {
     const Vec3<S> model(S(3.0 * std::sin(0.3 * k)), S(-2.0 * std::cos(0.1 * k)), S(0.5));
     rates += S(dt) * (model + d);
     ASSERT_EQ(obs.update_attitude(S(k * dt), rates, model, bound, S(dt), false), Status::kOk);
@@ -155,17 +156,17 @@ TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded)
     }
   }
   const Vec3<S> held = obs.estimate_attitude_rad_s2();
-  rates(0) += S(5.0);  // a jump while a rotor is at a limit: not read
-  ASSERT_EQ(obs.update_attitude(S(201 * dt), rates, Vec3<S>::Zero(), bound, S(dt), true),
+  rates(0) += S(5.0);  // a jump while frozen: not read
+  ASSERT_EQ(obs.update_attitude(S(801 * dt), rates, Vec3<S>::Zero(), bound, S(dt), true),
             Status::kOk);
   EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(0)), value_of(held(0)));
   Vec3<S> bad = rates;
   bad(1) = S(std::numeric_limits<double>::quiet_NaN());
-  EXPECT_EQ(obs.update_attitude(S(202 * dt), bad, Vec3<S>::Zero(), bound, S(dt), false),
+  EXPECT_EQ(obs.update_attitude(S(802 * dt), bad, Vec3<S>::Zero(), bound, S(dt), false),
             Status::kNonFiniteInput);
   EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(1)), value_of(held(1)));
   // A yaw torque beyond the bound: the estimate stops at it.
-  for (int k = 203; k <= 1500; ++k) {
+  for (int k = 803; k <= 3000; ++k) {
     rates(2) += S(dt * 40.0);
     (void)obs.update_attitude(S(k * dt), rates, Vec3<S>::Zero(), bound, S(dt), false);
     ASSERT_LE(value_of(obs.estimate_attitude_rad_s2()(2)), value_of(bound(2)));
@@ -312,6 +313,11 @@ TEST(OffsetFreeSettings, BadFieldsAreNamed) {
   EXPECT_EQ(issues[1].field, "offset_free.bound_fraction");
   s.bound_fraction = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(s.check().size(), 2u);
+  OffsetFreeSettings<double> slow;
+  slow.attitude_time_constant_s = std::numeric_limits<double>::infinity();
+  const ConfigIssues a = slow.check();
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_EQ(a[0].field, "offset_free.attitude_time_constant_s");
 
   auto cfg = ControllerConfig<double>::digital();
   cfg.offset_free.time_constant_s = -1.0;
@@ -395,7 +401,7 @@ TEST(OffsetFreeController, EstimatesAndCancelsATorque) {
     x(kZ) = 1.0;
     ControllerOutput<double> out;
     const double T = 1e-3;
-    for (int k = 0; k < 10000; ++k) {
+    for (int k = 0; k < 30000; ++k) {  // 15 time constants of the attitude estimate
       (void)c.step(k * T, x, target, out);
       const DisturbanceAccel<double> d =
           disturbance_accel(on.quad, Vec3<double>(Vec3<double>::Zero()), tau);

@@ -760,8 +760,7 @@ class Controller {
       const Vec3<Scalar> model = thrust_accel_ticks_ > 0
                                      ? Vec3<Scalar>(att_accel_sum_ / Scalar(thrust_accel_ticks_))
                                      : Vec3<Scalar>(coupling(rates) + torque_accel_last_);
-      (void)observer_.update_attitude(t_s, rates, model, attitude_bound_, config_.mpc.dt_s,
-                                      rotor_limited_);
+      (void)observer_.update_attitude(t_s, rates, model, attitude_bound_, config_.mpc.dt_s, false);
       hold_.disturbance_attitude_rad_s2 = observer_.estimate_attitude_rad_s2();
     }
     thrust_accel_sum_.setZero();

@@ -75,11 +75,16 @@ struct OffsetFreeSettings {
   /// and so no position offset, from a centre of mass off the rotors' centre, a rotor that
   /// gives less thrust than its neighbours, or a drag-torque coefficient that is off.
   bool attitude = true;
+  /// Time constant of the attitude estimate's first-order response [s]: slower than the
+  /// horizontal one, for what it cancels does not change in flight and what it must not follow
+  /// does (the rotors' lag and the attitude loop's ringing on slow rotors, docs/offset-free.md).
+  Scalar attitude_time_constant_s = Scalar(2);
 
   /// Every invalid field, named `<prefix>.<field>`. Empty when valid.
   ConfigIssues check(const std::string& prefix = "offset_free") const {
     ConfigIssues out;
     detail::check_positive(out, prefix + ".time_constant_s", time_constant_s);
+    detail::check_positive(out, prefix + ".attitude_time_constant_s", attitude_time_constant_s);
     const bool f = detail::check_finite(out, prefix + ".bound_fraction", bound_fraction);
     if (f && !(value_of(bound_fraction) >= 0.0 && value_of(bound_fraction) <= 1.0)) {
       out.push_back({prefix + ".bound_fraction", value_of(bound_fraction), "must be in [0, 1]"});
@@ -190,15 +195,24 @@ class DisturbanceObserver {
   /// measured Euler-angle rates (phi_dot, theta_dot, psi_dot) [rad/s], the model's mean angular
   /// acceleration over the step without a disturbance, `model_accel_rad_s2` (Eqs. (10)-(12)
   /// with the torques the mixer gave: the Controller sums it tick by tick), the bound of the
-  /// estimate per axis [rad/s^2] (what the rotors can give about hover), the model step dt_s [s]
-  /// and `freeze` (a rotor at a limit since the last step). The estimate is the first-order
-  /// filter of
+  /// estimate per axis [rad/s^2], the model step dt_s [s] and `freeze` (hold the estimate). The
+  /// estimate is the first-order filter, of time constant attitude_time_constant_s, of
   ///   d_k = (rates(k) - rates(k-1)) / (t_k - t_k-1) - model_accel,
-  /// the torque disturbance over the inertia (d_phi, d_theta, d_psi of Eqs. (10)-(12)), with the
-  /// time constant of the horizontal one; a gap restarts the difference, non-finite inputs keep
-  /// the estimate. Rate noise of sigma reaches it as about sigma / time_constant_s (the
-  /// difference telescopes in the filter): 0.02 rad/s^2 for 0.01 rad/s, against 9.3 rad/s^2
-  /// for a 1 cm centre-of-mass offset on the paper's airframe.
+  /// the torque disturbance over the inertia (d_phi, d_theta, d_psi of Eqs. (10)-(12)); a gap
+  /// restarts the difference, non-finite inputs keep the estimate.
+  ///
+  /// The Controller never freezes it: the torques it reads are those the mixer gave (clipped
+  /// rotors included), so a rotor at a limit does not make the model wrong. Freezing it there
+  /// was measured and left: on slow rotors (24-30 ms) with an inertia 0.7x the model, whose
+  /// attitude loop rings with a rotor at a limit on half the ticks, the steps it kept were one
+  /// phase of the ringing, and the estimate read 40 rad/s^2 of roll that was not there
+  /// (docs/offset-free.md). Its bound (the Controller: the torque the rotors give from hover)
+  /// is what keeps it from asking for more than the rotors have.
+  ///
+  /// With an inertia I_t for the model's I the estimate reads (I / I_t - 1) times the law's
+  /// own acceleration too, and cancels it: the loop d_hat <- d_hat + a (d + (r - 1) v - r d_hat),
+  /// r = I / I_t, is stable for 0 < a r < 2 (any vehicle with I_t > I a / 2) and makes the
+  /// vehicle answer the laws at low frequency as the model would.
   Status update_attitude(const Scalar& t_s, const Vec3<Scalar>& rates_rad_s,
                          const Vec3<Scalar>& model_accel_rad_s2, const Vec3<Scalar>& bound_rad_s2,
                          const Scalar& dt_s, bool freeze) noexcept {
@@ -210,7 +224,7 @@ class DisturbanceObserver {
     const bool usable =
         has_sample_att_ && value_of(gap) > 0.0 && value_of(gap) <= 2.0 * value_of(dt_s);
     if (usable && !freeze) {
-      Scalar a = gap / settings_.time_constant_s;
+      Scalar a = gap / settings_.attitude_time_constant_s;
       if (value_of(a) > 1.0) a = Scalar(1);
       for (int i = 0; i < 3; ++i) {
         // Eqs. (10)-(12) solved for d [rad/s^2]

@@ -161,6 +161,7 @@ Scenario parse_scenario(const nlohmann::json& doc, const std::string& base_dir) 
       o.number("bound_fraction", cfg.offset_free.bound_fraction);
       o.boolean("altitude", cfg.offset_free.altitude);
       o.boolean("attitude", cfg.offset_free.attitude);
+      o.number("attitude_time_constant_s", cfg.offset_free.attitude_time_constant_s);
     });
     co->choice<AttitudeMode>(
         "attitude_mode", cfg.attitude_mode,
