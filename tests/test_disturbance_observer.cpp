@@ -140,38 +140,37 @@ TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded)
   set.attitude_time_constant_s = S(2);
   DisturbanceObserver<S> obs(set);
   const double dt = 0.01, alpha = dt / 2.0;
-  const Vec3<S> d(S(9.3), S(-4.0), S(0.7));       // [rad/s^2]
-  const Vec3<S> bound(S(50.0), S(50.0), S(5.0));  // [rad/s^2]
-  Vec3<S> rates(S(0.1), S(-0.2), S(0.05));
-  ASSERT_EQ(obs.update_attitude(S(0), rates, Vec3<S>::Zero(), bound, S(dt), false), Status::kOk);
+  const S d[3] = {S(9.3), S(-4.0), S(0.7)};       // [rad/s^2]
+  const S bound[3] = {S(50.0), S(50.0), S(5.0)};  // [rad/s^2]
+  const S zero[3] = {S(0), S(0), S(0)};
+  S rates[3] = {S(0.1), S(-0.2), S(0.05)};
+  ASSERT_EQ(obs.update_attitude(S(0), rates, zero, bound, S(dt), false), Status::kOk);
   const double tol = std::is_same<S, float>::value ? 2e-3 : 1e-11;
   for (int k = 1; k <= 800; ++k) {
-    const Vec3<S> model(S(3.0 * std::sin(0.3 * k)), S(-2.0 * std::cos(0.1 * k)), S(0.5));
-    rates += S(dt) * (model + d);
+    const S model[3] = {S(3.0 * std::sin(0.3 * k)), S(-2.0 * std::cos(0.1 * k)), S(0.5)};
+    for (int i = 0; i < 3; ++i) rates[i] += S(dt) * (model[i] + d[i]);
     ASSERT_EQ(obs.update_attitude(S(k * dt), rates, model, bound, S(dt), false), Status::kOk);
     for (int i = 0; i < 3; ++i) {
       ASSERT_NEAR(value_of(obs.estimate_attitude_rad_s2()(i)),
-                  value_of(d(i)) * (1.0 - std::pow(1.0 - alpha, k)), tol * 10.0)
+                  value_of(d[i]) * (1.0 - std::pow(1.0 - alpha, k)), tol * 10.0)
           << k << " axis " << i;
     }
   }
   const Vec3<S> held = obs.estimate_attitude_rad_s2();
-  rates(0) += S(5.0);  // a jump while frozen: not read
-  ASSERT_EQ(obs.update_attitude(S(801 * dt), rates, Vec3<S>::Zero(), bound, S(dt), true),
-            Status::kOk);
+  rates[0] += S(5.0);  // a jump while frozen: not read
+  ASSERT_EQ(obs.update_attitude(S(801 * dt), rates, zero, bound, S(dt), true), Status::kOk);
   EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(0)), value_of(held(0)));
-  Vec3<S> bad = rates;
-  bad(1) = S(std::numeric_limits<double>::quiet_NaN());
-  EXPECT_EQ(obs.update_attitude(S(802 * dt), bad, Vec3<S>::Zero(), bound, S(dt), false),
+  const S bad[3] = {rates[0], S(std::numeric_limits<double>::quiet_NaN()), rates[2]};
+  EXPECT_EQ(obs.update_attitude(S(802 * dt), bad, zero, bound, S(dt), false),
             Status::kNonFiniteInput);
   EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(1)), value_of(held(1)));
   // A yaw torque beyond the bound: the estimate stops at it.
   for (int k = 803; k <= 3000; ++k) {
-    rates(2) += S(dt * 40.0);
-    (void)obs.update_attitude(S(k * dt), rates, Vec3<S>::Zero(), bound, S(dt), false);
-    ASSERT_LE(value_of(obs.estimate_attitude_rad_s2()(2)), value_of(bound(2)));
+    rates[2] += S(dt * 40.0);
+    (void)obs.update_attitude(S(k * dt), rates, zero, bound, S(dt), false);
+    ASSERT_LE(value_of(obs.estimate_attitude_rad_s2()(2)), value_of(bound[2]));
   }
-  EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(2)), value_of(bound(2)));
+  EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(2)), value_of(bound[2]));
   obs.reset();
   EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2().norm()), 0.0);
 }

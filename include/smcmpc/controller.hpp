@@ -200,7 +200,7 @@ class Controller {
     // ticks, so 0.2 s at 1 kHz is 200 ticks, reported on the 201st).
     attitude_hold_ticks_ = hold_ticks(config_.loss_of_control.attitude_hold_s);
     position_hold_ticks_ = hold_ticks(config_.loss_of_control.position_hold_s);
-    attitude_bound_ = torque_bound();
+    set_attitude_constants();
     reset();
   }
 
@@ -331,9 +331,7 @@ class Controller {
     thrust_vert_sum_ = Scalar(0);
     n_z_last_ = Scalar(1);
     thrust_accel_ticks_ = 0;
-    att_accel_sum_.setZero();
-    rates_last_.setZero();
-    torque_accel_last_.setZero();
+    for (int i = 0; i < 3; ++i) att_sum_[i] = coupling_last_[i] = torque_accel_last_[i] = Scalar(0);
     momentum_last_ = Scalar(0);
     accel_model_ = accel_now_ = vert_accel_ = config_.quad.g_m_s2;
     mpc_.reset();
@@ -401,9 +399,7 @@ class Controller {
     if ((out.saturated_low | out.saturated_high) != 0) rotor_limited_ = true;
     thrust_last_N_ = out.wrench_achieved(3);
     if (config_.offset_free.enabled && config_.offset_free.attitude) {
-      const QuadParams<Scalar>& q = config_.quad;
-      torque_accel_last_ << out.wrench_achieved(0) / q.Ixx_kgm2,
-          out.wrench_achieved(1) / q.Iyy_kgm2, out.wrench_achieved(2) / q.Izz_kgm2;
+      for (int k = 0; k < 3; ++k) torque_accel_last_[k] = out.wrench_achieved(k) * inv_inertia_[k];
       momentum_last_ = mixer_.rotor_momentum_Nms(out.omega_rad_s);
     }
     out.outer_updated = due;
@@ -656,60 +652,65 @@ class Controller {
     using std::cos;
     const Vec2<Scalar> u_att = virtual_control(x(kPhi), x(kTheta), x(kPsi));  // Eqs. (38)-(39)
     const Scalar n_z = cos(x(kPhi)) * cos(x(kTheta));                         // Eq. (29)
-    const Vec3<Scalar> rates(x(kPhid), x(kThetad), x(kPsid));
+    Scalar c[3];
+    if (config_.offset_free.attitude) coupling(x, c);
     if (tick_ > 1) {
       const Scalar k = Scalar(0.5) * thrust_last_N_ / config_.quad.mass_kg;
       thrust_accel_sum_ += (u_att + u_attitude_last_) * k;
       thrust_vert_sum_ += (n_z + n_z_last_) * k;
       if (config_.offset_free.attitude) {
-        att_accel_sum_ +=
-            Scalar(0.5) * (coupling(rates) + coupling(rates_last_)) + torque_accel_last_;
+        for (int k = 0; k < 3; ++k) {
+          att_sum_[k] += Scalar(0.5) * (c[k] + coupling_last_[k]) + torque_accel_last_[k];
+        }
       }
       ++thrust_accel_ticks_;
     }
     u_attitude_last_ = u_att;
     n_z_last_ = n_z;
-    rates_last_ = rates;
+    if (config_.offset_free.attitude) {
+      for (int k = 0; k < 3; ++k) coupling_last_[k] = c[k];
+    }
   }
 
   /// offset_free.attitude: the angular accelerations of Eqs. (10)-(12) that are not the
-  /// torques' at Euler-angle rates `r` [rad/s], with the rotor momentum J_r Omega of the last
-  /// tick [rad/s^2].
-  Vec3<Scalar> coupling(const Vec3<Scalar>& r) const noexcept {
-    const QuadParams<Scalar>& q = config_.quad;
-    const Scalar I1 = (q.Iyy_kgm2 - q.Izz_kgm2) / q.Ixx_kgm2;                   // Eq. (21)
-    const Scalar I2 = (q.Izz_kgm2 - q.Ixx_kgm2) / q.Iyy_kgm2;                   // Eq. (30)
-    const Scalar I3 = (q.Ixx_kgm2 - q.Iyy_kgm2) / q.Izz_kgm2;                   // Eq. (31)
-    return Vec3<Scalar>(r(1) * r(2) * I1 - momentum_last_ / q.Ixx_kgm2 * r(1),  // Eq. (10)
-                        r(0) * r(2) * I2 + momentum_last_ / q.Iyy_kgm2 * r(0),  // Eq. (11)
-                        r(0) * r(1) * I3);                                      // Eq. (12)
+  /// torques' at the rates of `x`, with the rotor momentum J_r Omega of the last tick
+  /// [rad/s^2]. Plain arithmetic (no Eigen expressions: docs/build_cost.md).
+  void coupling(const State<Scalar>& x, Scalar (&c)[3]) const noexcept {
+    using namespace state_index;
+    const Scalar p = x(kPhid), q = x(kThetad), r = x(kPsid);
+    c[0] = q * r * inertia_ratio_[0] - momentum_last_ * inv_inertia_[0] * q;  // Eq. (10)
+    c[1] = p * r * inertia_ratio_[1] + momentum_last_ * inv_inertia_[1] * p;  // Eq. (11)
+    c[2] = p * q * inertia_ratio_[2];                                         // Eq. (12)
   }
 
-  /// offset_free.attitude: the estimate's bound per axis [rad/s^2]: bound_fraction of the
-  /// torque the rotors can give from hover in both directions without one leaving
-  /// [w_min^2, w_max^2] (Eq. (36)), over the inertia (construction only).
-  Vec3<Scalar> torque_bound() const noexcept {
-    const Vec4<Scalar> wsq_max = mixer_.omega_sq_max_per_rotor();
-    const Vec4<Scalar> wsq_min = mixer_.omega_sq_min_per_rotor();
-    const Vec4<Scalar> hover =
-        mixer_.M_inv() *
-        Vec4<Scalar>(Scalar(0), Scalar(0), Scalar(0), config_.quad.hover_thrust_N());  // (36)
+  /// offset_free.attitude, at construction: the inertias' inverses and ratios (Eqs. (21),
+  /// (30), (31)), and the estimate's bound per axis [rad/s^2]: bound_fraction of the torque
+  /// the rotors can give from hover in both directions without one leaving
+  /// [w_min^2, w_max^2] (Eq. (36)), over the inertia.
+  void set_attitude_constants() noexcept {
     const QuadParams<Scalar>& q = config_.quad;
     const Scalar inertia[3] = {q.Ixx_kgm2, q.Iyy_kgm2, q.Izz_kgm2};
-    Vec3<Scalar> b;
+    inertia_ratio_[0] = (q.Iyy_kgm2 - q.Izz_kgm2) / q.Ixx_kgm2;  // Eq. (21)
+    inertia_ratio_[1] = (q.Izz_kgm2 - q.Ixx_kgm2) / q.Iyy_kgm2;  // Eq. (30)
+    inertia_ratio_[2] = (q.Ixx_kgm2 - q.Iyy_kgm2) / q.Izz_kgm2;  // Eq. (31)
+    const auto& Minv = mixer_.M_inv();
+    const auto& wsq_max = mixer_.omega_sq_max_per_rotor();
+    const auto& wsq_min = mixer_.omega_sq_min_per_rotor();
+    const double hover_N = value_of(q.hover_thrust_N());
     for (int i = 0; i < 3; ++i) {
-      double t = std::numeric_limits<double>::infinity();  // [N m]
+      inv_inertia_[i] = Scalar(1) / inertia[i];
+      double t = -1.0;  // [N m]; none found: 0
       for (int j = 0; j < 4; ++j) {
-        const double d = value_of(mixer_.M_inv()(j, i)), h = value_of(hover(j));
+        const double d = value_of(Minv(j, i)), h = value_of(Minv(j, 3)) * hover_N;  // (36)
         if (d == 0.0) continue;
         const double up = (value_of(wsq_max(j)) - h) / std::abs(d);
         const double down = (h - value_of(wsq_min(j))) / std::abs(d);
-        t = std::min(t, std::max(0.0, std::min(up, down)));
+        const double m = std::max(0.0, std::min(up, down));
+        t = t < 0.0 ? m : std::min(t, m);
       }
-      if (!(t < std::numeric_limits<double>::infinity())) t = 0.0;
-      b(i) = config_.offset_free.bound_fraction * Scalar(t) / inertia[i];
+      attitude_bound_[i] =
+          config_.offset_free.bound_fraction * Scalar(std::max(t, 0.0)) * inv_inertia_[i];
     }
-    return b;
   }
 
   /// ControllerConfig::offset_free (disturbance_observer.hpp): updates the estimate from the
@@ -756,16 +757,21 @@ class Controller {
     if (config_.offset_free.attitude) {
       // The model's mean angular acceleration since the last step; none yet: the torques of
       // the last tick at these rates.
-      const Vec3<Scalar> rates(x(kPhid), x(kThetad), x(kPsid));
-      const Vec3<Scalar> model = thrust_accel_ticks_ > 0
-                                     ? Vec3<Scalar>(att_accel_sum_ / Scalar(thrust_accel_ticks_))
-                                     : Vec3<Scalar>(coupling(rates) + torque_accel_last_);
+      const Scalar rates[3] = {x(kPhid), x(kThetad), x(kPsid)};
+      Scalar model[3];
+      coupling(x, model);
+      for (int k = 0; k < 3; ++k) {
+        model[k] = thrust_accel_ticks_ > 0 ? Scalar(att_sum_[k] / Scalar(thrust_accel_ticks_))
+                                           : Scalar(model[k] + torque_accel_last_[k]);
+      }
       (void)observer_.update_attitude(t_s, rates, model, attitude_bound_, config_.mpc.dt_s, false);
-      hold_.disturbance_attitude_rad_s2 = observer_.estimate_attitude_rad_s2();
+      for (int k = 0; k < 3; ++k) {
+        hold_.disturbance_attitude_rad_s2(k) = observer_.estimate_attitude_rad_s2()(k);
+      }
     }
     thrust_accel_sum_.setZero();
     thrust_vert_sum_ = Scalar(0);
-    att_accel_sum_.setZero();
+    for (int k = 0; k < 3; ++k) att_sum_[k] = Scalar(0);
     thrust_accel_ticks_ = 0;
     (void)observer_.update(t_s, Vec2<Scalar>(xi(1), xi(3)), a_thrust, accel_now_, lo, hi,
                            config_.mpc.dt_s, rotor_limited_);
@@ -846,12 +852,13 @@ class Controller {
   Vec2<Scalar> plan_lo_ = Vec2<Scalar>::Zero(), plan_hi_ = Vec2<Scalar>::Zero();
   Scalar vert_accel_ = Scalar(1);  ///< offset_free: the thrust's vertical acceleration then
   /// offset_free.attitude: the sum of the ticks' model angular accelerations since the last
-  /// outer step (Eqs. (10)-(12) without a disturbance) [rad/s^2], the last tick's Euler-angle
-  /// rates [rad/s], its achieved torques over the inertias [rad/s^2] and its rotor momentum
-  /// J_r Omega [N m s], and the estimate's bound (torque_bound) [rad/s^2].
-  Vec3<Scalar> att_accel_sum_ = Vec3<Scalar>::Zero(), rates_last_ = Vec3<Scalar>::Zero();
-  Vec3<Scalar> torque_accel_last_ = Vec3<Scalar>::Zero(), attitude_bound_ = Vec3<Scalar>::Zero();
+  /// outer step (Eqs. (10)-(12) without a disturbance) [rad/s^2], the last tick's coupling
+  /// terms (coupling()) [rad/s^2], its achieved torques over the inertias [rad/s^2] and its
+  /// rotor momentum J_r Omega [N m s]; the inertias' inverses [1/(kg m^2)] and ratios (Eqs.
+  /// (21), (30), (31)) and the estimate's bound [rad/s^2] (set_attitude_constants).
+  Scalar att_sum_[3] = {}, coupling_last_[3] = {}, torque_accel_last_[3] = {};
   Scalar momentum_last_ = Scalar(0);
+  Scalar inv_inertia_[3] = {}, inertia_ratio_[3] = {}, attitude_bound_[3] = {};
   std::int64_t attitude_lost_ticks_ = 0;  ///< loss_of_control: ticks the attitude criterion held
   std::int64_t position_lost_ticks_ = 0;  ///< loss_of_control: ticks the position criterion held
   std::int64_t attitude_hold_ticks_ = 0;  ///< attitude_hold_s in whole ticks

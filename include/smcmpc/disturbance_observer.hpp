@@ -111,7 +111,7 @@ class DisturbanceObserver {
     has_sample_ = false;
     estimate_z_ = Scalar(0);
     has_sample_z_ = false;
-    estimate_att_.setZero();
+    for (int i = 0; i < 3; ++i) estimate_att_(i) = rates_last_[i] = Scalar(0);
     has_sample_att_ = false;
     frozen_ = false;
   }
@@ -213,34 +213,33 @@ class DisturbanceObserver {
   /// own acceleration too, and cancels it: the loop d_hat <- d_hat + a (d + (r - 1) v - r d_hat),
   /// r = I / I_t, is stable for 0 < a r < 2 (any vehicle with I_t > I a / 2) and makes the
   /// vehicle answer the laws at low frequency as the model would.
-  Status update_attitude(const Scalar& t_s, const Vec3<Scalar>& rates_rad_s,
-                         const Vec3<Scalar>& model_accel_rad_s2, const Vec3<Scalar>& bound_rad_s2,
+  Status update_attitude(const Scalar& t_s, const Scalar (&rates_rad_s)[3],
+                         const Scalar (&model_accel_rad_s2)[3], const Scalar (&bound_rad_s2)[3],
                          const Scalar& dt_s, bool freeze) noexcept {
-    if (!is_finite(t_s) || !all_finite(rates_rad_s) || !all_finite(model_accel_rad_s2) ||
-        !all_finite(bound_rad_s2) || !is_finite(dt_s)) {
-      return Status::kNonFiniteInput;
+    bool finite = is_finite(t_s) && is_finite(dt_s);
+    for (int i = 0; i < 3; ++i) {
+      finite = finite && is_finite(rates_rad_s[i]) && is_finite(model_accel_rad_s2[i]) &&
+               is_finite(bound_rad_s2[i]);
     }
+    if (!finite) return Status::kNonFiniteInput;
     const Scalar gap = t_s - t_last_att_;
     const bool usable =
         has_sample_att_ && value_of(gap) > 0.0 && value_of(gap) <= 2.0 * value_of(dt_s);
-    if (usable && !freeze) {
-      Scalar a = gap / settings_.attitude_time_constant_s;
-      if (value_of(a) > 1.0) a = Scalar(1);
-      for (int i = 0; i < 3; ++i) {
+    Scalar a = gap / settings_.attitude_time_constant_s;
+    if (value_of(a) > 1.0) a = Scalar(1);
+    for (int i = 0; i < 3; ++i) {
+      Scalar& e = estimate_att_(i);
+      if (usable && !freeze) {
         // Eqs. (10)-(12) solved for d [rad/s^2]
-        const Scalar implied = (rates_rad_s(i) - rates_last_(i)) / gap - model_accel_rad_s2(i);
-        estimate_att_(i) += a * (implied - estimate_att_(i));
+        const Scalar implied = (rates_rad_s[i] - rates_last_[i]) / gap - model_accel_rad_s2[i];
+        e += a * (implied - e);
       }
-    }
-    for (int i = 0; i < 3; ++i) {  // anti-windup: what the rotors can give
-      if (value_of(estimate_att_(i)) > value_of(bound_rad_s2(i)))
-        estimate_att_(i) = bound_rad_s2(i);
-      if (value_of(estimate_att_(i)) < -value_of(bound_rad_s2(i))) {
-        estimate_att_(i) = -bound_rad_s2(i);
-      }
+      // anti-windup: what the rotors can give
+      if (value_of(e) > value_of(bound_rad_s2[i])) e = bound_rad_s2[i];
+      if (value_of(e) < -value_of(bound_rad_s2[i])) e = -bound_rad_s2[i];
+      rates_last_[i] = rates_rad_s[i];
     }
     t_last_att_ = t_s;
-    rates_last_ = rates_rad_s;
     has_sample_att_ = true;
     return Status::kOk;
   }
@@ -273,8 +272,8 @@ class DisturbanceObserver {
   Scalar z_dot_last_ = Scalar(0);
   Scalar t_last_z_ = Scalar(0);
   bool has_sample_z_ = false;
-  Vec3<Scalar> estimate_att_ = Vec3<Scalar>::Zero();  ///< the attitude estimate [rad/s^2]
-  Vec3<Scalar> rates_last_ = Vec3<Scalar>::Zero();
+  Vec3<Scalar> estimate_att_{Scalar(0), Scalar(0), Scalar(0)};  ///< the attitude estimate [rad/s^2]
+  Scalar rates_last_[3] = {};
   Scalar t_last_att_ = Scalar(0);
   bool has_sample_att_ = false;
 };
