@@ -129,10 +129,12 @@ TYPED_TEST(DisturbanceObserverTest, TheVerticalEstimateFollowsAStepAndIsBounded)
   EXPECT_EQ(value_of(obs.estimate_z_m_s2()), 0.0);
 }
 
-// The attitude part on Eqs. (10)-(12) with a constant torque disturbance d per axis (the rates
-// integrated exactly over each step from the model's mean acceleration plus d): the estimate is
-// the closed form d (1 - (1 - a)^n) per axis, whatever the model's acceleration does; frozen,
-// it holds; a NaN keeps it; beyond its bound it stops there; reset() forgets it.
+// The attitude part on Eqs. (10)-(12) with a torque disturbance d per axis (the rates
+// integrated exactly over each step from the model's mean acceleration plus d): for the first
+// time constant's worth of samples (200 at dt / tau = 0.005) the estimate is the running mean
+// of the disturbance (computed here), then a step of it is followed as the closed form of a
+// first-order filter, whatever the model's acceleration does; frozen, it holds; a NaN keeps
+// it; beyond its bound it stops there; reset() forgets it.
 TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded) {
   using S = TypeParam;
   OffsetFreeSettings<S> set;
@@ -140,20 +142,37 @@ TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded)
   set.attitude_time_constant_s = S(2);
   DisturbanceObserver<S> obs(set);
   const double dt = 0.01, alpha = dt / 2.0;
-  const S d[3] = {S(9.3), S(-4.0), S(0.7)};       // [rad/s^2]
   const S bound[3] = {S(50.0), S(50.0), S(5.0)};  // [rad/s^2]
   const S zero[3] = {S(0), S(0), S(0)};
   S rates[3] = {S(0.1), S(-0.2), S(0.05)};
   ASSERT_EQ(obs.update_attitude(S(0), rates, zero, bound, S(dt), false), Status::kOk);
   const double tol = std::is_same<S, float>::value ? 2e-3 : 1e-11;
-  for (int k = 1; k <= 800; ++k) {
+  double sum[3] = {0, 0, 0};
+  for (int k = 1; k <= 200; ++k) {  // the start: the running mean
+    const double d[3] = {9.3 + 2.0 * std::sin(0.7 * k), -4.0 + std::cos(0.3 * k), 0.7};
     const S model[3] = {S(3.0 * std::sin(0.3 * k)), S(-2.0 * std::cos(0.1 * k)), S(0.5)};
-    for (int i = 0; i < 3; ++i) rates[i] += S(dt) * (model[i] + d[i]);
+    for (int i = 0; i < 3; ++i) {
+      rates[i] += S(dt) * (model[i] + S(d[i]));
+      sum[i] += d[i];
+    }
+    ASSERT_EQ(obs.update_attitude(S(k * dt), rates, model, bound, S(dt), false), Status::kOk);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_NEAR(value_of(obs.estimate_attitude_rad_s2()(i)), sum[i] / k, tol * 10.0)
+          << k << " axis " << i;
+    }
+  }
+  const double d1[3] = {-6.0, 2.5, -0.4};  // then a step, filtered
+  double e0[3];
+  for (int i = 0; i < 3; ++i) e0[i] = value_of(obs.estimate_attitude_rad_s2()(i));
+  for (int n = 1; n <= 600; ++n) {
+    const int k = 200 + n;
+    const S model[3] = {S(3.0 * std::sin(0.3 * k)), S(-2.0 * std::cos(0.1 * k)), S(0.5)};
+    for (int i = 0; i < 3; ++i) rates[i] += S(dt) * (model[i] + S(d1[i]));
     ASSERT_EQ(obs.update_attitude(S(k * dt), rates, model, bound, S(dt), false), Status::kOk);
     for (int i = 0; i < 3; ++i) {
       ASSERT_NEAR(value_of(obs.estimate_attitude_rad_s2()(i)),
-                  value_of(d[i]) * (1.0 - std::pow(1.0 - alpha, k)), tol * 10.0)
-          << k << " axis " << i;
+                  d1[i] + (e0[i] - d1[i]) * std::pow(1.0 - alpha, n), tol * 10.0)
+          << n << " axis " << i;
     }
   }
   const Vec3<S> held = obs.estimate_attitude_rad_s2();

@@ -1,8 +1,10 @@
 /// @file
-/// The offset-free outer loop (docs/offset-free.md): an estimate of a constant, or slowly
-/// varying, horizontal acceleration disturbance per axis (a steady wind, a thrust axis that
-/// leans, a model error; not a torque, docs/offset-free.md), from the velocity the MPC measures
-/// and the virtual control the measured attitude gave, for the MPC of Eqs. (41)-(62) to cancel.
+/// The offset-free loop (docs/offset-free.md): an estimate of a constant, or slowly varying,
+/// horizontal acceleration disturbance per axis (a steady wind, a thrust axis that leans, a
+/// model error), from the velocity the MPC measures and the virtual control the measured
+/// attitude gave, for the MPC of Eqs. (41)-(62) to cancel; and, for the inner loop's laws to
+/// cancel, a vertical one (update_vertical(): a payload) and one per attitude axis
+/// (update_attitude(): a torque, such as a centre of mass off the rotors' centre).
 ///
 /// The model of the outer loop, Eq. (44) (ERRATA E7), with a horizontal acceleration
 /// disturbance d [m/s^2] entering where the thrust's acceleration does:
@@ -113,6 +115,7 @@ class DisturbanceObserver {
     has_sample_z_ = false;
     for (int i = 0; i < 3; ++i) estimate_att_(i) = rates_last_[i] = Scalar(0);
     has_sample_att_ = false;
+    samples_att_ = 0;
     frozen_ = false;
   }
 
@@ -198,8 +201,11 @@ class DisturbanceObserver {
   /// estimate per axis [rad/s^2], the model step dt_s [s] and `freeze` (hold the estimate). The
   /// estimate is the first-order filter, of time constant attitude_time_constant_s, of
   ///   d_k = (rates(k) - rates(k-1)) / (t_k - t_k-1) - model_accel,
-  /// the torque disturbance over the inertia (d_phi, d_theta, d_psi of Eqs. (10)-(12)); a gap
-  /// restarts the difference, non-finite inputs keep the estimate.
+  /// the torque disturbance over the inertia (d_phi, d_theta, d_psi of Eqs. (10)-(12)), started
+  /// as the mean of the samples so far (gain max(dt / time constant, 1 / n) on the n-th sample
+  /// since reset()): a torque present from take-off is read within a few steps, not over
+  /// several time constants. A gap restarts the difference, non-finite inputs keep the
+  /// estimate.
   ///
   /// The Controller never freezes it: the torques it reads are those the mixer gave (clipped
   /// rotors included), so a rotor at a limit does not make the model wrong. Freezing it there
@@ -225,7 +231,11 @@ class DisturbanceObserver {
     const Scalar gap = t_s - t_last_att_;
     const bool usable =
         has_sample_att_ && value_of(gap) > 0.0 && value_of(gap) <= 2.0 * value_of(dt_s);
+    // The mean of the samples so far until there are attitude_time_constant_s of them, then
+    // the first-order filter: a torque present from the start is read within a few steps.
     Scalar a = gap / settings_.attitude_time_constant_s;
+    const double first = 1.0 / double(samples_att_ + 1);
+    if (value_of(a) < first) a = Scalar(first);
     if (value_of(a) > 1.0) a = Scalar(1);
     for (int i = 0; i < 3; ++i) {
       Scalar& e = estimate_att_(i);
@@ -239,6 +249,7 @@ class DisturbanceObserver {
       if (value_of(e) < -value_of(bound_rad_s2[i])) e = -bound_rad_s2[i];
       rates_last_[i] = rates_rad_s[i];
     }
+    if (usable && !freeze && samples_att_ < (1 << 30)) ++samples_att_;
     t_last_att_ = t_s;
     has_sample_att_ = true;
     return Status::kOk;
@@ -276,6 +287,7 @@ class DisturbanceObserver {
   Scalar rates_last_[3] = {};
   Scalar t_last_att_ = Scalar(0);
   bool has_sample_att_ = false;
+  int samples_att_ = 0;  ///< attitude samples filtered since reset() (the start's mean)
 };
 
 }  // namespace smcmpc
