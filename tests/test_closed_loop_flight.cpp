@@ -222,9 +222,8 @@ TEST(ClosedLoopFlight, HoversWithATorqueWithoutAnOffset) {
     const Flown h = fly(cfg, test::HoldPoint(), 30.0, 25.0, kG * c.wind_g, 1.0, false, c.torque_Nm);
     const Flown o =
         fly(without, test::HoldPoint(), 30.0, 25.0, kG * c.wind_g, 1.0, false, c.torque_Nm);
-    const Vec3<double> d_true(c.torque_Nm(0) / cfg.quad.Ixx_kgm2,
-                              c.torque_Nm(1) / cfg.quad.Iyy_kgm2,
-                              c.torque_Nm(2) / cfg.quad.Izz_kgm2);  // Eqs. (10)-(12)
+    const Vec3<double> d_true =  // Eqs. (10)-(12)
+        disturbance_accel(cfg.quad, Vec3<double>(Vec3<double>::Zero()), c.torque_Nm).tail<3>();
     if (print()) {
       std::printf(
           "| flight, torque %s | %.4f mm, attitude %.4f mrad, yaw %.4f mrad | without the "

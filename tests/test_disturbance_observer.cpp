@@ -133,8 +133,8 @@ TYPED_TEST(DisturbanceObserverTest, TheVerticalEstimateFollowsAStepAndIsBounded)
 // integrated exactly over each step from the model's mean acceleration plus d): for the first
 // time constant's worth of samples (200 at dt / tau = 0.005) the estimate is the running mean
 // of the disturbance (computed here), then a step of it is followed as the closed form of a
-// first-order filter, whatever the model's acceleration does; frozen, it holds; a NaN keeps
-// it; beyond its bound it stops there; reset() forgets it.
+// first-order filter, whatever the model's acceleration does; a NaN keeps it; beyond its
+// bound it stops there; reset() forgets it.
 TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded) {
   using S = TypeParam;
   OffsetFreeSettings<S> set;
@@ -145,7 +145,7 @@ TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded)
   const S bound[3] = {S(50.0), S(50.0), S(5.0)};  // [rad/s^2]
   const S zero[3] = {S(0), S(0), S(0)};
   S rates[3] = {S(0.1), S(-0.2), S(0.05)};
-  ASSERT_EQ(obs.update_attitude(S(0), rates, zero, bound, S(dt), false), Status::kOk);
+  ASSERT_EQ(obs.update_attitude(S(0), rates, zero, bound, S(dt)), Status::kOk);
   const double tol = std::is_same<S, float>::value ? 2e-3 : 1e-11;
   double sum[3] = {0, 0, 0};
   for (int k = 1; k <= 200; ++k) {  // the start: the running mean
@@ -155,7 +155,7 @@ TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded)
       rates[i] += S(dt) * (model[i] + S(d[i]));
       sum[i] += d[i];
     }
-    ASSERT_EQ(obs.update_attitude(S(k * dt), rates, model, bound, S(dt), false), Status::kOk);
+    ASSERT_EQ(obs.update_attitude(S(k * dt), rates, model, bound, S(dt)), Status::kOk);
     for (int i = 0; i < 3; ++i) {
       ASSERT_NEAR(value_of(obs.estimate_attitude_rad_s2()(i)), sum[i] / k, tol * 10.0)
           << k << " axis " << i;
@@ -168,7 +168,7 @@ TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded)
     const int k = 200 + n;
     const S model[3] = {S(3.0 * std::sin(0.3 * k)), S(-2.0 * std::cos(0.1 * k)), S(0.5)};
     for (int i = 0; i < 3; ++i) rates[i] += S(dt) * (model[i] + S(d1[i]));
-    ASSERT_EQ(obs.update_attitude(S(k * dt), rates, model, bound, S(dt), false), Status::kOk);
+    ASSERT_EQ(obs.update_attitude(S(k * dt), rates, model, bound, S(dt)), Status::kOk);
     for (int i = 0; i < 3; ++i) {
       ASSERT_NEAR(value_of(obs.estimate_attitude_rad_s2()(i)),
                   d1[i] + (e0[i] - d1[i]) * std::pow(1.0 - alpha, n), tol * 10.0)
@@ -176,17 +176,13 @@ TYPED_TEST(DisturbanceObserverTest, TheAttitudeEstimateFollowsAStepAndIsBounded)
     }
   }
   const Vec3<S> held = obs.estimate_attitude_rad_s2();
-  rates[0] += S(5.0);  // a jump while frozen: not read
-  ASSERT_EQ(obs.update_attitude(S(801 * dt), rates, zero, bound, S(dt), true), Status::kOk);
-  EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(0)), value_of(held(0)));
   const S bad[3] = {rates[0], S(std::numeric_limits<double>::quiet_NaN()), rates[2]};
-  EXPECT_EQ(obs.update_attitude(S(802 * dt), bad, zero, bound, S(dt), false),
-            Status::kNonFiniteInput);
+  EXPECT_EQ(obs.update_attitude(S(802 * dt), bad, zero, bound, S(dt)), Status::kNonFiniteInput);
   EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(1)), value_of(held(1)));
   // A yaw torque beyond the bound: the estimate stops at it.
   for (int k = 803; k <= 3000; ++k) {
     rates[2] += S(dt * 40.0);
-    (void)obs.update_attitude(S(k * dt), rates, zero, bound, S(dt), false);
+    (void)obs.update_attitude(S(k * dt), rates, zero, bound, S(dt));
     ASSERT_LE(value_of(obs.estimate_attitude_rad_s2()(2)), value_of(bound[2]));
   }
   EXPECT_EQ(value_of(obs.estimate_attitude_rad_s2()(2)), value_of(bound[2]));
@@ -398,6 +394,61 @@ TEST(OffsetFreeController, EstimatesLeansIntoAndCancelsTheDisturbance) {
   EXPECT_EQ(c_on.hold().disturbance_m_s2(0), 0.0);
 }
 
+// OffsetFreeTicks on a held attitude, rates, thrust and torques: the means are the model's
+// accelerations computed here from Eqs. (10)-(12), (29) and (38)-(39) (independently of the
+// class's trapezoid), whatever the number of ticks; clear() starts the next step's sums; before
+// any tick the fallbacks are used.
+TEST(OffsetFreeTicks, MeansAreTheModelsAccelerationsOfAHeldTick) {
+  using namespace state_index;
+  const QuadParams<double> q = QuadParams<double>::paper();
+  OffsetFreeTicks<double> sums(q, true);
+  sums.reset();
+  State<double> x = State<double>::Zero();
+  x(kPhi) = 0.1;
+  x(kTheta) = -0.05;
+  x(kPsi) = 0.7;
+  x(kPhid) = 0.2;
+  x(kThetad) = -0.3;
+  x(kPsid) = 0.5;
+  const Vec4<double> wrench(0.02, -0.01, 0.003, 8.0);
+  const double h = 1e-3;  // J_r Omega [N m s]
+  double fallback[3];
+  sums.mean_angular(x, fallback);  // no tick: coupling with no momentum and no torque yet
+  EXPECT_DOUBLE_EQ(fallback[2], 0.2 * -0.3 * (q.Ixx_kgm2 - q.Iyy_kgm2) / q.Izz_kgm2);
+  EXPECT_EQ(sums.mean_vertical(4.0), 4.0);
+  sums.record(wrench, h);   // a tick before the first summed one (each end's coupling is
+  sums.add_tick(x, false);  // taken with the rotor momentum of its time)
+  for (int k = 0; k < 7; ++k) {
+    sums.record(wrench, h);
+    sums.add_tick(x, true);
+  }
+  EXPECT_EQ(sums.ticks(), 7);
+  const double a = wrench(3) / q.mass_kg;
+  const Vec2<double> u = virtual_control(x(kPhi), x(kTheta), x(kPsi));
+  EXPECT_NEAR(sums.mean_horizontal(0.0)(0), a * u(0), 1e-12);
+  EXPECT_NEAR(sums.mean_horizontal(0.0)(1), a * u(1), 1e-12);
+  EXPECT_NEAR(sums.mean_vertical(0.0), a * std::cos(0.1) * std::cos(-0.05), 1e-12);
+  const double p = 0.2, th = -0.3, r = 0.5;
+  const double expect[3] = {
+      th * r * (q.Iyy_kgm2 - q.Izz_kgm2) / q.Ixx_kgm2 - h / q.Ixx_kgm2 * th + 0.02 / q.Ixx_kgm2,
+      p * r * (q.Izz_kgm2 - q.Ixx_kgm2) / q.Iyy_kgm2 + h / q.Iyy_kgm2 * p - 0.01 / q.Iyy_kgm2,
+      p * th * (q.Ixx_kgm2 - q.Iyy_kgm2) / q.Izz_kgm2 + 0.003 / q.Izz_kgm2};
+  double mean[3];
+  sums.mean_angular(x, mean);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(mean[i], expect[i], 1e-9 * std::abs(expect[i])) << i;
+  EXPECT_EQ(sums.thrust_N(), 8.0);
+  sums.clear();
+  EXPECT_EQ(sums.ticks(), 0);
+  EXPECT_EQ(sums.mean_vertical(4.0), 4.0);
+  // Without the attitude part the torques are not read: the fallback is the coupling alone.
+  OffsetFreeTicks<double> plain(q, false);
+  plain.reset();
+  plain.record(wrench, h);
+  double none[3];
+  plain.mean_angular(x, none);
+  EXPECT_DOUBLE_EQ(none[2], 0.2 * -0.3 * (q.Ixx_kgm2 - q.Iyy_kgm2) / q.Izz_kgm2);
+}
+
 // The Controller's wiring of the attitude estimate, on the library's own plant (QuadDynamics,
 // RK4 at 1 ms) with a constant roll and pitch torque: the estimate is the torque over the
 // inertia (Eqs. (10)-(12)), bounded by the torque the rotors give from hover, and the attitude
@@ -434,8 +485,8 @@ TEST(OffsetFreeController, EstimatesAndCancelsATorque) {
   };
   State<double> x_on, x_off;
   const ControllerOutput<double> o_on = fly(on, x_on), o_off = fly(off, x_off);
-  const Vec3<double> d(tau(0) / on.quad.Ixx_kgm2, tau(1) / on.quad.Iyy_kgm2,
-                       tau(2) / on.quad.Izz_kgm2);
+  const Vec3<double> d =
+      disturbance_accel(on.quad, Vec3<double>(Vec3<double>::Zero()), tau).tail<3>();
   EXPECT_LT((o_on.disturbance_attitude_rad_s2 - d).norm(), 1e-3 * d.norm())
       << o_on.disturbance_attitude_rad_s2.transpose();
   EXPECT_EQ(o_off.disturbance_attitude_rad_s2.norm(), 0.0);

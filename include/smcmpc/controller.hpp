@@ -30,7 +30,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <string>
 
 #include "smcmpc/attitude_reference.hpp"
@@ -193,14 +192,15 @@ class Controller {
         mpc_(config.quad, config.mpc, config.mpc_options),
         ratio_(config.rate_ratio()),
         filter_(config.measurement_filter, Scalar(1) / config.inner_rate_hz),
-        observer_(config.offset_free) {
+        observer_(config.offset_free),
+        tick_sums_(config.quad, config.offset_free.enabled && config.offset_free.attitude) {
     tick_s_ = Scalar(1) / config_.inner_rate_hz;
     // The loss-of-control times as whole ticks: "held longer than hold_s" is "more than
     // hold_s / T ticks" (the 1e-9 absorbs the rounding of a hold that is a whole number of
     // ticks, so 0.2 s at 1 kHz is 200 ticks, reported on the 201st).
     attitude_hold_ticks_ = hold_ticks(config_.loss_of_control.attitude_hold_s);
     position_hold_ticks_ = hold_ticks(config_.loss_of_control.position_hold_s);
-    set_attitude_constants();
+    set_attitude_bound();
     reset();
   }
 
@@ -325,14 +325,7 @@ class Controller {
     position_lost_ticks_ = 0;
     observer_.reset();
     rotor_limited_ = false;
-    u_attitude_last_.setZero();
-    thrust_last_N_ = Scalar(0);
-    thrust_accel_sum_.setZero();
-    thrust_vert_sum_ = Scalar(0);
-    n_z_last_ = Scalar(1);
-    thrust_accel_ticks_ = 0;
-    for (int i = 0; i < 3; ++i) att_sum_[i] = coupling_last_[i] = torque_accel_last_[i] = Scalar(0);
-    momentum_last_ = Scalar(0);
+    tick_sums_.reset();
     accel_model_ = accel_now_ = vert_accel_ = config_.quad.g_m_s2;
     mpc_.reset();
     mpc_.clear_input_bounds();
@@ -389,7 +382,7 @@ class Controller {
       return out.status;
     }
     const State<Scalar>& xm = filter_.apply(x);  // measurement_filter (off: x itself)
-    if (config_.offset_free.enabled) accumulate_thrust_accel(xm);
+    if (config_.offset_free.enabled) tick_sums_.add_tick(xm, tick_ > 1);
     Status so = Status::kOk;
     if (due) {
       so = outer_step(t_s, xm, src);
@@ -397,11 +390,10 @@ class Controller {
     }
     const Status si = inner(t_s, xm, src, out);
     if ((out.saturated_low | out.saturated_high) != 0) rotor_limited_ = true;
-    thrust_last_N_ = out.wrench_achieved(3);
-    if (config_.offset_free.enabled && config_.offset_free.attitude) {
-      for (int k = 0; k < 3; ++k) torque_accel_last_[k] = out.wrench_achieved(k) * inv_inertia_[k];
-      momentum_last_ = mixer_.rotor_momentum_Nms(out.omega_rad_s);
-    }
+    tick_sums_.record(out.wrench_achieved,
+                      config_.offset_free.enabled && config_.offset_free.attitude
+                          ? mixer_.rotor_momentum_Nms(out.omega_rad_s)
+                          : Scalar(0));
     out.outer_updated = due;
     out.qp_iterations = due ? hold_.qp_iterations : 0;
     out.outer_status = so;
@@ -638,67 +630,16 @@ class Controller {
     return a / sqrt(a.squaredNorm() + vert_accel_ * vert_accel_);
   }
 
-  /// ControllerConfig::offset_free: adds the last tick's horizontal acceleration from thrust,
-  /// F_z / m times the virtual control of the attitude (Eqs. (38)-(39)), the mean of the
-  /// attitude at both ends of the tick, with the thrust the mixer gave for it (held over the
-  /// tick). Their mean over an outer step is the step's velocity change without the disturbance
-  /// (Eq. (44) with the thrust as flown). With the model's thrust for the whole step the
-  /// estimate read the thrust's drift since the last rescheduling (up to 1 %) times the tilt held
-  /// against a wind as a disturbance: 0.010-0.014 m/s^2 RMS of estimate error in 0.3 g of wind
-  /// on the flat 10 s and 20 s eights (0.0001-0.006 calm); with the ticks' thrust below 0.0001
-  /// in both.
-  void accumulate_thrust_accel(const State<Scalar>& x) noexcept {
-    using namespace state_index;
-    using std::cos;
-    const Vec2<Scalar> u_att = virtual_control(x(kPhi), x(kTheta), x(kPsi));  // Eqs. (38)-(39)
-    const Scalar n_z = cos(x(kPhi)) * cos(x(kTheta));                         // Eq. (29)
-    Scalar c[3];
-    if (config_.offset_free.attitude) coupling(x, c);
-    if (tick_ > 1) {
-      const Scalar k = Scalar(0.5) * thrust_last_N_ / config_.quad.mass_kg;
-      thrust_accel_sum_ += (u_att + u_attitude_last_) * k;
-      thrust_vert_sum_ += (n_z + n_z_last_) * k;
-      if (config_.offset_free.attitude) {
-        for (int k = 0; k < 3; ++k) {
-          att_sum_[k] += Scalar(0.5) * (c[k] + coupling_last_[k]) + torque_accel_last_[k];
-        }
-      }
-      ++thrust_accel_ticks_;
-    }
-    u_attitude_last_ = u_att;
-    n_z_last_ = n_z;
-    if (config_.offset_free.attitude) {
-      for (int k = 0; k < 3; ++k) coupling_last_[k] = c[k];
-    }
-  }
-
-  /// offset_free.attitude: the angular accelerations of Eqs. (10)-(12) that are not the
-  /// torques' at the rates of `x`, with the rotor momentum J_r Omega of the last tick
-  /// [rad/s^2]. Plain arithmetic (no Eigen expressions: docs/build_cost.md).
-  void coupling(const State<Scalar>& x, Scalar (&c)[3]) const noexcept {
-    using namespace state_index;
-    const Scalar p = x(kPhid), q = x(kThetad), r = x(kPsid);
-    c[0] = q * r * inertia_ratio_[0] - momentum_last_ * inv_inertia_[0] * q;  // Eq. (10)
-    c[1] = p * r * inertia_ratio_[1] + momentum_last_ * inv_inertia_[1] * p;  // Eq. (11)
-    c[2] = p * q * inertia_ratio_[2];                                         // Eq. (12)
-  }
-
-  /// offset_free.attitude, at construction: the inertias' inverses and ratios (Eqs. (21),
-  /// (30), (31)), and the estimate's bound per axis [rad/s^2]: bound_fraction of the torque
-  /// the rotors can give from hover in both directions without one leaving
-  /// [w_min^2, w_max^2] (Eq. (36)), over the inertia.
-  void set_attitude_constants() noexcept {
+  /// offset_free.attitude, at construction: the estimate's bound per axis [rad/s^2],
+  /// bound_fraction of the torque the rotors can give from hover in both directions without
+  /// one leaving [w_min^2, w_max^2] (Eq. (36)), over the inertia.
+  void set_attitude_bound() noexcept {
     const QuadParams<Scalar>& q = config_.quad;
-    const Scalar inertia[3] = {q.Ixx_kgm2, q.Iyy_kgm2, q.Izz_kgm2};
-    inertia_ratio_[0] = (q.Iyy_kgm2 - q.Izz_kgm2) / q.Ixx_kgm2;  // Eq. (21)
-    inertia_ratio_[1] = (q.Izz_kgm2 - q.Ixx_kgm2) / q.Iyy_kgm2;  // Eq. (30)
-    inertia_ratio_[2] = (q.Ixx_kgm2 - q.Iyy_kgm2) / q.Izz_kgm2;  // Eq. (31)
     const auto& Minv = mixer_.M_inv();
     const auto& wsq_max = mixer_.omega_sq_max_per_rotor();
     const auto& wsq_min = mixer_.omega_sq_min_per_rotor();
     const double hover_N = value_of(q.hover_thrust_N());
     for (int i = 0; i < 3; ++i) {
-      inv_inertia_[i] = Scalar(1) / inertia[i];
       double t = -1.0;  // [N m]; none found: 0
       for (int j = 0; j < 4; ++j) {
         const double d = value_of(Minv(j, i)), h = value_of(Minv(j, 3)) * hover_N;  // (36)
@@ -708,14 +649,14 @@ class Controller {
         const double m = std::max(0.0, std::min(up, down));
         t = t < 0.0 ? m : std::min(t, m);
       }
-      attitude_bound_[i] =
-          config_.offset_free.bound_fraction * Scalar(std::max(t, 0.0)) * inv_inertia_[i];
+      attitude_bound_[i] = config_.offset_free.bound_fraction * Scalar(std::max(t, 0.0)) *
+                           tick_sums_.inv_inertia()[i];
     }
   }
 
   /// ControllerConfig::offset_free (disturbance_observer.hpp): updates the estimate from the
   /// velocity change since the last outer step and the thrust's acceleration meanwhile (the
-  /// ticks' sum of accumulate_thrust_accel: what the inner loop achieved, not what the MPC
+  /// ticks' sums, OffsetFreeTicks: what the inner loop achieved, not what the MPC
   /// asked, so its lag is not read as a disturbance; frozen if a rotor was at a limit), and
   /// sets the plan's box: the MPC plans the total acceleration of Eq. (44) with the disturbance
   /// matched, and move_from_plan turns it into the move.
@@ -727,7 +668,7 @@ class Controller {
     if (tick_ > 1) {  // the thrust of the last tick, within the model's band (ERRATA E7)
       const MpcOptions<Scalar>& o = config_.mpc_options;
       const Scalar g = config_.quad.g_m_s2;
-      accel_now_ = thrust_last_N_ / config_.quad.mass_kg;
+      accel_now_ = tick_sums_.thrust_N() / config_.quad.mass_kg;
       const Scalar a_min = o.thrust_band_min * g, a_max = o.thrust_band_max * g;
       if (value_of(accel_now_) < value_of(a_min)) accel_now_ = a_min;
       if (value_of(accel_now_) > value_of(a_max)) accel_now_ = a_max;
@@ -738,17 +679,13 @@ class Controller {
       if (!(value_of(vert_accel_) > 0.0)) vert_accel_ = config_.quad.g_m_s2;
     }
     // The thrust's mean horizontal acceleration since the last outer step (the ticks' sum of
-    // accumulate_thrust_accel); none yet (the first step): the model's at this attitude.
-    const Vec2<Scalar> a_thrust =
-        thrust_accel_ticks_ > 0 ? Vec2<Scalar>(thrust_accel_sum_ / Scalar(thrust_accel_ticks_))
-                                : Vec2<Scalar>(u_attitude_last_ * accel_now_);
+    // OffsetFreeTicks); none yet (the first step): the model's at this attitude.
+    const Vec2<Scalar> a_thrust = tick_sums_.mean_horizontal(accel_now_);
     if (config_.offset_free.altitude) {
       // The vertical estimate, bounded by what the thrust band of ERRATA E7 can hold.
       const MpcOptions<Scalar>& o = config_.mpc_options;
       const Scalar g = config_.quad.g_m_s2;
-      const Scalar a_z = thrust_accel_ticks_ > 0
-                             ? Scalar(thrust_vert_sum_ / Scalar(thrust_accel_ticks_))
-                             : Scalar(vert_accel_);
+      const Scalar a_z = tick_sums_.mean_vertical(vert_accel_);
       (void)observer_.update_vertical(t_s, x(kZd), a_z, g, -(o.thrust_band_max - Scalar(1)) * g,
                                       (Scalar(1) - o.thrust_band_min) * g, config_.mpc.dt_s,
                                       rotor_limited_);
@@ -759,20 +696,13 @@ class Controller {
       // the last tick at these rates.
       const Scalar rates[3] = {x(kPhid), x(kThetad), x(kPsid)};
       Scalar model[3];
-      coupling(x, model);
-      for (int k = 0; k < 3; ++k) {
-        model[k] = thrust_accel_ticks_ > 0 ? Scalar(att_sum_[k] / Scalar(thrust_accel_ticks_))
-                                           : Scalar(model[k] + torque_accel_last_[k]);
-      }
-      (void)observer_.update_attitude(t_s, rates, model, attitude_bound_, config_.mpc.dt_s, false);
+      tick_sums_.mean_angular(x, model);
+      (void)observer_.update_attitude(t_s, rates, model, attitude_bound_, config_.mpc.dt_s);
       for (int k = 0; k < 3; ++k) {
         hold_.disturbance_attitude_rad_s2(k) = observer_.estimate_attitude_rad_s2()(k);
       }
     }
-    thrust_accel_sum_.setZero();
-    thrust_vert_sum_ = Scalar(0);
-    for (int k = 0; k < 3; ++k) att_sum_[k] = Scalar(0);
-    thrust_accel_ticks_ = 0;
+    tick_sums_.clear();
     (void)observer_.update(t_s, Vec2<Scalar>(xi(1), xi(3)), a_thrust, accel_now_, lo, hi,
                            config_.mpc.dt_s, rotor_limited_);
     // The plan's box: (F_z / m)_model w - a_hat = (F_z / m)_now u for u in [lo, hi], the
@@ -834,31 +764,14 @@ class Controller {
   Scalar tick_s_ = Scalar(0);  ///< 1 / inner_rate_hz [s]
   /// offset_free: a rotor was at a limit on some tick since the last outer step.
   bool rotor_limited_ = false;
-  /// offset_free: the virtual control of the attitude on the last tick (Eqs. (38)-(39)).
-  Vec2<Scalar> u_attitude_last_ = Vec2<Scalar>::Zero();
-  /// offset_free: the thrust the mixer gave on the last tick [N].
-  Scalar thrust_last_N_ = Scalar(0);
-  /// offset_free: the sum of the ticks' horizontal accelerations from thrust since the last
-  /// outer step [m/s^2], and their number.
-  Vec2<Scalar> thrust_accel_sum_ = Vec2<Scalar>::Zero();
-  int thrust_accel_ticks_ = 0;
-  /// offset_free: the same sum of the thrust's vertical accelerations [m/s^2], and the last
-  /// tick's cos(phi) cos(theta) (Eq. (29)).
-  Scalar thrust_vert_sum_ = Scalar(0), n_z_last_ = Scalar(1);
   /// offset_free: F_z / m of the MPC's model and of the last tick's thrust, at the latest outer
   /// step [m/s^2] (move_from_plan).
   Scalar accel_model_ = Scalar(1), accel_now_ = Scalar(1);
   /// offset_free: the plan's box at the latest outer step (offset_free_bounds).
   Vec2<Scalar> plan_lo_ = Vec2<Scalar>::Zero(), plan_hi_ = Vec2<Scalar>::Zero();
   Scalar vert_accel_ = Scalar(1);  ///< offset_free: the thrust's vertical acceleration then
-  /// offset_free.attitude: the sum of the ticks' model angular accelerations since the last
-  /// outer step (Eqs. (10)-(12) without a disturbance) [rad/s^2], the last tick's coupling
-  /// terms (coupling()) [rad/s^2], its achieved torques over the inertias [rad/s^2] and its
-  /// rotor momentum J_r Omega [N m s]; the inertias' inverses [1/(kg m^2)] and ratios (Eqs.
-  /// (21), (30), (31)) and the estimate's bound [rad/s^2] (set_attitude_constants).
-  Scalar att_sum_[3] = {}, coupling_last_[3] = {}, torque_accel_last_[3] = {};
-  Scalar momentum_last_ = Scalar(0);
-  Scalar inv_inertia_[3] = {}, inertia_ratio_[3] = {}, attitude_bound_[3] = {};
+  /// offset_free.attitude: the estimate's bound [rad/s^2] (set_attitude_bound).
+  Scalar attitude_bound_[3] = {};
   std::int64_t attitude_lost_ticks_ = 0;  ///< loss_of_control: ticks the attitude criterion held
   std::int64_t position_lost_ticks_ = 0;  ///< loss_of_control: ticks the position criterion held
   std::int64_t attitude_hold_ticks_ = 0;  ///< attitude_hold_s in whole ticks
@@ -866,6 +779,7 @@ class Controller {
   ControllerOutput<Scalar> last_safe_{};
   MeasurementFilter<Scalar> filter_;
   DisturbanceObserver<Scalar> observer_;  ///< offset_free: the disturbance estimate
+  OffsetFreeTicks<Scalar> tick_sums_;     ///< offset_free: the ticks' sums for it
 };
 
 /// The controller in double at the paper's horizon N = 10.

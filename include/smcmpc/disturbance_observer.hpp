@@ -51,9 +51,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <string>
 
+#include "smcmpc/attitude_reference.hpp"
 #include "smcmpc/detail/checks.hpp"
+#include "smcmpc/params.hpp"
+#include "smcmpc/state.hpp"
 #include "smcmpc/status.hpp"
 #include "smcmpc/types.hpp"
 
@@ -198,7 +202,7 @@ class DisturbanceObserver {
   /// measured Euler-angle rates (phi_dot, theta_dot, psi_dot) [rad/s], the model's mean angular
   /// acceleration over the step without a disturbance, `model_accel_rad_s2` (Eqs. (10)-(12)
   /// with the torques the mixer gave: the Controller sums it tick by tick), the bound of the
-  /// estimate per axis [rad/s^2], the model step dt_s [s] and `freeze` (hold the estimate). The
+  /// estimate per axis [rad/s^2] and the model step dt_s [s]. The
   /// estimate is the first-order filter, of time constant attitude_time_constant_s, of
   ///   d_k = (rates(k) - rates(k-1)) / (t_k - t_k-1) - model_accel,
   /// the torque disturbance over the inertia (d_phi, d_theta, d_psi of Eqs. (10)-(12)), started
@@ -207,8 +211,8 @@ class DisturbanceObserver {
   /// several time constants. A gap restarts the difference, non-finite inputs keep the
   /// estimate.
   ///
-  /// The Controller never freezes it: the torques it reads are those the mixer gave (clipped
-  /// rotors included), so a rotor at a limit does not make the model wrong. Freezing it there
+  /// It has no freeze: the torques it reads are those the mixer gave (clipped rotors
+  /// included), so a rotor at a limit does not make the model wrong. Freezing it there
   /// was measured and left: on slow rotors (24-30 ms) with an inertia 0.7x the model, whose
   /// attitude loop rings with a rotor at a limit on half the ticks, the steps it kept were one
   /// phase of the ringing, and the estimate read 40 rad/s^2 of roll that was not there
@@ -221,7 +225,7 @@ class DisturbanceObserver {
   /// vehicle answer the laws at low frequency as the model would.
   Status update_attitude(const Scalar& t_s, const Scalar (&rates_rad_s)[3],
                          const Scalar (&model_accel_rad_s2)[3], const Scalar (&bound_rad_s2)[3],
-                         const Scalar& dt_s, bool freeze) noexcept {
+                         const Scalar& dt_s) noexcept {
     bool finite = is_finite(t_s) && is_finite(dt_s);
     for (int i = 0; i < 3; ++i) {
       finite = finite && is_finite(rates_rad_s[i]) && is_finite(model_accel_rad_s2[i]) &&
@@ -239,7 +243,7 @@ class DisturbanceObserver {
     if (value_of(a) > 1.0) a = Scalar(1);
     for (int i = 0; i < 3; ++i) {
       Scalar& e = estimate_att_(i);
-      if (usable && !freeze) {
+      if (usable) {
         // Eqs. (10)-(12) solved for d [rad/s^2]
         const Scalar implied = (rates_rad_s[i] - rates_last_[i]) / gap - model_accel_rad_s2[i];
         e += a * (implied - e);
@@ -249,7 +253,7 @@ class DisturbanceObserver {
       if (value_of(e) < -value_of(bound_rad_s2[i])) e = -bound_rad_s2[i];
       rates_last_[i] = rates_rad_s[i];
     }
-    if (usable && !freeze && samples_att_ < (1 << 30)) ++samples_att_;
+    if (usable && samples_att_ < (1 << 30)) ++samples_att_;
     t_last_att_ = t_s;
     has_sample_att_ = true;
     return Status::kOk;
@@ -288,6 +292,135 @@ class DisturbanceObserver {
   Scalar t_last_att_ = Scalar(0);
   bool has_sample_att_ = false;
   int samples_att_ = 0;  ///< attitude samples filtered since reset() (the start's mean)
+};
+
+/// The Controller's per-tick sums for the estimates above, over each outer step: the thrust's
+/// horizontal acceleration (F_z / m times the virtual control of the attitude, Eqs. (38)-(39)),
+/// its vertical one (F_z cos(phi) cos(theta) / m, Eq. (29)) and, with `attitude`, the model's
+/// angular acceleration (Eqs. (10)-(12) without a disturbance: the rates' coupling terms and
+/// the torques over the inertias), each the mean of the attitude at both ends of a tick with
+/// the thrust and torques the mixer gave for that tick. The mean over an outer step is what
+/// the step's velocity and rate changes would be without a disturbance, the thrust and torques
+/// as flown (not as the MPC or the laws asked, so the inner loop's lag and the mixer's clipping
+/// are not read as a disturbance). Fixed size, no allocation, noexcept; plain arithmetic (no
+/// Eigen expressions: docs/build_cost.md).
+template <typename Scalar>
+class OffsetFreeTicks {
+ public:
+  /// The model's mass and inertias (`quad`, assumed valid); `attitude`: also the angular sums.
+  OffsetFreeTicks(const QuadParams<Scalar>& quad, bool attitude) noexcept
+      : mass_kg_(quad.mass_kg), attitude_(attitude) {
+    const Scalar inertia[3] = {quad.Ixx_kgm2, quad.Iyy_kgm2, quad.Izz_kgm2};
+    ratio_[0] = (quad.Iyy_kgm2 - quad.Izz_kgm2) / quad.Ixx_kgm2;  // Eq. (21)
+    ratio_[1] = (quad.Izz_kgm2 - quad.Ixx_kgm2) / quad.Iyy_kgm2;  // Eq. (30)
+    ratio_[2] = (quad.Ixx_kgm2 - quad.Iyy_kgm2) / quad.Izz_kgm2;  // Eq. (31)
+    for (int i = 0; i < 3; ++i) inv_inertia_[i] = Scalar(1) / inertia[i];
+  }
+
+  /// Forgets the sums and the last tick.
+  void reset() noexcept {
+    u_last_.setZero();
+    thrust_N_ = Scalar(0);
+    clear();
+    n_z_last_ = Scalar(1);
+    for (int i = 0; i < 3; ++i) coupling_last_[i] = torque_accel_[i] = Scalar(0);
+    momentum_Nms_ = Scalar(0);
+  }
+
+  /// At the start of a tick, on its (filtered) state `x`: adds the tick since the last one
+  /// (if `add`: there was one), then keeps this end of it.
+  void add_tick(const State<Scalar>& x, bool add) noexcept {
+    using namespace state_index;
+    using std::cos;
+    const Vec2<Scalar> u_att = virtual_control(x(kPhi), x(kTheta), x(kPsi));  // Eqs. (38)-(39)
+    const Scalar n_z = cos(x(kPhi)) * cos(x(kTheta));                         // Eq. (29)
+    Scalar c[3];
+    if (attitude_) coupling(x, c);
+    if (add) {
+      const Scalar k = Scalar(0.5) * thrust_N_ / mass_kg_;
+      horizontal_sum_ += (u_att + u_last_) * k;
+      vertical_sum_ += (n_z + n_z_last_) * k;
+      if (attitude_) {
+        for (int i = 0; i < 3; ++i) {
+          angular_sum_[i] += Scalar(0.5) * (c[i] + coupling_last_[i]) + torque_accel_[i];
+        }
+      }
+      ++ticks_;
+    }
+    u_last_ = u_att;
+    n_z_last_ = n_z;
+    if (attitude_) {
+      for (int i = 0; i < 3; ++i) coupling_last_[i] = c[i];
+    }
+  }
+
+  /// At the end of a tick: the wrench the mixer gave, [tau_phi, tau_theta, tau_psi] [N m] and
+  /// F_z [N], and its rotors' momentum J_r Omega [N m s] (read with `attitude` only).
+  void record(const Vec4<Scalar>& wrench_achieved, const Scalar& momentum_Nms) noexcept {
+    thrust_N_ = wrench_achieved(3);
+    if (!attitude_) return;
+    for (int i = 0; i < 3; ++i) torque_accel_[i] = wrench_achieved(i) * inv_inertia_[i];
+    momentum_Nms_ = momentum_Nms;
+  }
+
+  /// Ticks summed since clear().
+  int ticks() const noexcept { return ticks_; }
+  /// The mean horizontal acceleration from thrust [m/s^2]; no tick yet: the last tick's
+  /// attitude at `accel_m_s2` (F_z / m).
+  Vec2<Scalar> mean_horizontal(const Scalar& accel_m_s2) const noexcept {
+    return ticks_ > 0 ? Vec2<Scalar>(horizontal_sum_ / Scalar(ticks_))
+                      : Vec2<Scalar>(u_last_ * accel_m_s2);
+  }
+  /// The mean vertical acceleration from thrust [m/s^2]; no tick yet: `fallback_m_s2`.
+  Scalar mean_vertical(const Scalar& fallback_m_s2) const noexcept {
+    return ticks_ > 0 ? Scalar(vertical_sum_ / Scalar(ticks_)) : Scalar(fallback_m_s2);
+  }
+  /// The mean model angular acceleration [rad/s^2]; no tick yet: the last tick's torques at
+  /// the rates of `x`.
+  void mean_angular(const State<Scalar>& x, Scalar (&out)[3]) const noexcept {
+    coupling(x, out);
+    for (int i = 0; i < 3; ++i) {
+      out[i] =
+          ticks_ > 0 ? Scalar(angular_sum_[i] / Scalar(ticks_)) : Scalar(out[i] + torque_accel_[i]);
+    }
+  }
+  /// Starts the next outer step's sums (the last tick is kept).
+  void clear() noexcept {
+    horizontal_sum_.setZero();
+    vertical_sum_ = Scalar(0);
+    for (int i = 0; i < 3; ++i) angular_sum_[i] = Scalar(0);
+    ticks_ = 0;
+  }
+
+  /// The thrust the mixer gave on the last tick [N].
+  const Scalar& thrust_N() const noexcept { return thrust_N_; }
+  /// 1 / I_xx, 1 / I_yy, 1 / I_zz of the model [1/(kg m^2)].
+  const Scalar (&inv_inertia() const noexcept)[3] { return inv_inertia_; }
+
+ private:
+  /// The angular accelerations of Eqs. (10)-(12) that are not the torques', at the rates of
+  /// `x` with the rotor momentum of the last tick [rad/s^2].
+  void coupling(const State<Scalar>& x, Scalar (&c)[3]) const noexcept {
+    using namespace state_index;
+    const Scalar p = x(kPhid), q = x(kThetad), r = x(kPsid);
+    c[0] = q * r * ratio_[0] - momentum_Nms_ * inv_inertia_[0] * q;  // Eq. (10)
+    c[1] = p * r * ratio_[1] + momentum_Nms_ * inv_inertia_[1] * p;  // Eq. (11)
+    c[2] = p * q * ratio_[2];                                        // Eq. (12)
+  }
+
+  Scalar mass_kg_;
+  bool attitude_;
+  Scalar ratio_[3] = {}, inv_inertia_[3] = {};  ///< Eqs. (21), (30), (31); 1 / I [1/(kg m^2)]
+  Vec2<Scalar> u_last_ = Vec2<Scalar>::Zero();  ///< the last tick's virtual control
+  Scalar n_z_last_ = Scalar(1);                 ///< and its cos(phi) cos(theta)
+  Scalar coupling_last_[3] = {};                ///< and its coupling terms [rad/s^2]
+  Scalar thrust_N_ = Scalar(0);                 ///< the thrust the mixer gave on it [N]
+  Scalar torque_accel_[3] = {};                 ///< its torques over the inertias [rad/s^2]
+  Scalar momentum_Nms_ = Scalar(0);             ///< its rotors' J_r Omega [N m s]
+  Vec2<Scalar> horizontal_sum_ = Vec2<Scalar>::Zero();  ///< [m/s^2]
+  Scalar vertical_sum_ = Scalar(0);                     ///< [m/s^2]
+  Scalar angular_sum_[3] = {};                          ///< [rad/s^2]
+  int ticks_ = 0;
 };
 
 }  // namespace smcmpc
